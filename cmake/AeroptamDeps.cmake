@@ -15,7 +15,7 @@ pkg_check_modules(HTTPLIB IMPORTED_TARGET cpp-httplib)
 # Debian's split OpenCV -dev packages ship the libraries and headers but the CMake config file only
 # comes with the libopencv-dev meta package (which drags in every contrib module). We import the six
 # modules we use by hand.
-set(AEROPTAM_OPENCV_MODULES core imgproc features2d calib3d imgcodecs videoio flann)
+set(AEROPTAM_OPENCV_MODULES core imgproc features2d calib3d imgcodecs videoio video flann)
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
 foreach(m ${AEROPTAM_OPENCV_MODULES})
   find_library(OPENCV_${m}_LIBRARY opencv_${m} REQUIRED)
@@ -26,7 +26,7 @@ foreach(m ${AEROPTAM_OPENCV_MODULES})
 endforeach()
 add_library(aeroptam_opencv INTERFACE)
 target_link_libraries(aeroptam_opencv INTERFACE
-  opencv::core opencv::imgproc opencv::features2d opencv::calib3d opencv::imgcodecs opencv::videoio opencv::flann)
+  opencv::core opencv::imgproc opencv::features2d opencv::calib3d opencv::imgcodecs opencv::videoio opencv::video opencv::flann)
 target_include_directories(aeroptam_opencv SYSTEM INTERFACE "${OPENCV_INCLUDE_DIR}")
 
 if(AEROPTAM_BUILD_TESTS)
