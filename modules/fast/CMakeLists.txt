@@ -1,0 +1,1 @@
+aeroptam_module(fast PUBLIC_DEPS aeroptam::image)

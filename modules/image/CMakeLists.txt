@@ -1,0 +1,1 @@
+aeroptam_module(image PUBLIC_DEPS aeroptam::core aeroptam_opencv)

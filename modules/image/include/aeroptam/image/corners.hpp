@@ -1,0 +1,81 @@
+#pragma once
+// Corner lists of one pyramid level with a row index for radius queries (PTAM's Level::vCorners
+// and vCornerRowLUT).
+//
+// Responsible for: storing integer corner positions of one level sorted by row, and answering
+// "which corners lie within r pixels of a point" touching only the rows in range. Not responsible
+// for: detection (fast_detector.hpp) or scoring.
+#include <cmath>
+#include <span>
+#include <vector>
+
+#include "aeroptam/core/types.hpp"
+
+namespace aeroptam::image {
+
+/// An integer pixel position on one pyramid level (centre-of-pixel convention).
+struct Corner {
+  int x = 0;
+  int y = 0;
+  friend bool operator==(const Corner&, const Corner&) = default;
+};
+
+/// Corners of one pyramid level, sorted by (y, x), with the index of the first corner of every
+/// row: corners of row y are corners()[row_begin(y) .. row_begin(y+1)). Value type; not
+/// synchronised (build on one thread, then share const).
+class LevelCorners {
+ public:
+  LevelCorners() = default;
+
+  /// Replaces the contents with `corners` (any order; sorted here) for an image of `height` rows.
+  /// Every corner must have 0 <= y < height (checked).
+  void assign(std::vector<Corner> corners, int height);
+
+  /// Clears the corners and resets the row index for an image of `height` rows, keeping capacity.
+  void reset(int height);
+  /// Appends a corner; corners must be appended in non-decreasing (y, x) order (checked).
+  /// Call finish_rows() when done.
+  void push_back(Corner c);
+  /// Builds the row index after a sequence of push_back() calls.
+  void finish_rows();
+
+  std::span<const Corner> corners() const { return corners_; }
+  std::size_t size() const { return corners_.size(); }
+  bool empty() const { return corners_.empty(); }
+  int height() const { return height_; }
+
+  /// Index into corners() of the first corner with y >= `row`; row is clamped to [0, height].
+  int row_begin(int row) const;
+
+  /// Corners with y0 <= y <= y1 (rows clamped to the image), in (y, x) order.
+  std::span<const Corner> rows(int y0, int y1) const;
+
+  /// Calls f(const Corner&) for every corner with |corner - centre|^2 <= radius^2, centre and
+  /// radius in this level's pixels; visits only rows within [centre.y - radius, centre.y + radius].
+  template <class F>
+  void for_each_in_circle(const Vec2& centre, double radius, F&& f) const {
+    if (radius < 0.0 || corners_.empty()) return;
+    const double r2 = radius * radius;
+    const int y0 = static_cast<int>(std::ceil(centre.y() - radius));
+    const int y1 = static_cast<int>(std::floor(centre.y() + radius));
+    const double x0 = centre.x() - radius;
+    const double x1 = centre.x() + radius;
+    for (const Corner& c : rows(y0, y1)) {
+      if (c.x < x0 || c.x > x1) continue;
+      const double dx = c.x - centre.x();
+      const double dy = c.y - centre.y();
+      if (dx * dx + dy * dy <= r2) f(c);
+    }
+  }
+
+  /// Writes the corners within `radius` of `centre` into `out` (cleared first; its capacity is
+  /// reused so a caller-kept vector makes this allocation-free).
+  void in_circle(const Vec2& centre, double radius, std::vector<Corner>& out) const;
+
+ private:
+  std::vector<Corner> corners_;
+  std::vector<int> row_begin_;  // size height_ + 1
+  int height_ = 0;
+};
+
+}  // namespace aeroptam::image

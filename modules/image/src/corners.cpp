@@ -1,0 +1,70 @@
+#include "aeroptam/image/corners.hpp"
+
+#include <algorithm>
+#include <string>
+
+#include "aeroptam/core/result.hpp"
+
+namespace aeroptam::image {
+
+namespace {
+bool corner_less(const Corner& a, const Corner& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; }
+}  // namespace
+
+void LevelCorners::assign(std::vector<Corner> corners, int height) {
+  AEROPTAM_CHECK(height >= 0, "LevelCorners height must be >= 0");
+  if (!std::is_sorted(corners.begin(), corners.end(), corner_less)) {
+    std::sort(corners.begin(), corners.end(), corner_less);
+  }
+  if (!corners.empty()) {
+    AEROPTAM_CHECK(corners.front().y >= 0 && corners.back().y < height,
+                   "corner row outside [0, " + std::to_string(height) + ")");
+  }
+  corners_ = std::move(corners);
+  height_ = height;
+  finish_rows();
+}
+
+void LevelCorners::reset(int height) {
+  AEROPTAM_CHECK(height >= 0, "LevelCorners height must be >= 0");
+  corners_.clear();
+  height_ = height;
+  row_begin_.assign(static_cast<std::size_t>(height) + 1, 0);
+}
+
+void LevelCorners::push_back(Corner c) {
+  AEROPTAM_CHECK(c.y >= 0 && c.y < height_, "corner row outside the image");
+  AEROPTAM_CHECK(corners_.empty() || !corner_less(c, corners_.back()), "corners must be pushed in (y, x) order");
+  corners_.push_back(c);
+}
+
+void LevelCorners::finish_rows() {
+  row_begin_.resize(static_cast<std::size_t>(height_) + 1);
+  std::size_t v = 0;
+  for (int y = 0; y <= height_; ++y) {
+    while (v < corners_.size() && corners_[v].y < y) ++v;
+    row_begin_[static_cast<std::size_t>(y)] = static_cast<int>(v);
+  }
+}
+
+int LevelCorners::row_begin(int row) const {
+  if (row_begin_.empty()) return 0;
+  row = std::clamp(row, 0, height_);
+  return row_begin_[static_cast<std::size_t>(row)];
+}
+
+std::span<const Corner> LevelCorners::rows(int y0, int y1) const {
+  y0 = std::max(y0, 0);
+  y1 = std::min(y1, height_ - 1);
+  if (y1 < y0) return {};
+  const int b = row_begin(y0);
+  const int e = row_begin(y1 + 1);
+  return std::span<const Corner>(corners_).subspan(static_cast<std::size_t>(b), static_cast<std::size_t>(e - b));
+}
+
+void LevelCorners::in_circle(const Vec2& centre, double radius, std::vector<Corner>& out) const {
+  out.clear();
+  for_each_in_circle(centre, radius, [&out](const Corner& c) { out.push_back(c); });
+}
+
+}  // namespace aeroptam::image
