@@ -18,12 +18,12 @@ endfunction()
 file(GLOB realdata_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/realdata/*_test.cpp)
 if(realdata_tests)
   aeroptam_test(aeroptam_realdata_tests SOURCES ${realdata_tests}
-    DEPS aeroptam::io aeroptam::eval aeroptam_opencv LABELS "realdata")
+    DEPS aeroptam::io aeroptam::eval aeroptam::system aeroptam_opencv LABELS "realdata")
 endif()
 
 file(GLOB integration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 if(integration_tests)
   aeroptam_test(aeroptam_integration_tests SOURCES ${integration_tests}
-    DEPS aeroptam::io aeroptam::eval aeroptam::sim aeroptam_opencv LABELS "integration")
+    DEPS aeroptam::io aeroptam::eval aeroptam::sim aeroptam::system aeroptam_opencv LABELS "integration")
   add_dependencies(aeroptam_integration_tests aeroptam)
 endif()

@@ -1,0 +1,2 @@
+aeroptam_module(map
+  PUBLIC_DEPS aeroptam::core aeroptam::image Threads::Threads)

@@ -1,0 +1,62 @@
+#pragma once
+// Finding a map point in a frame (PTAM's PatchFinder as the tracker and the mapper's data
+// association use it): project the point, warp its source patch into the view, search the FAST
+// corners around the prediction with ZMSSD, refine to sub-pixel.
+//
+// Responsible for: the per-point geometry (projection, affine warp from the point's patch axes,
+// search level) and the search. Not responsible for: choosing which points to search, the pose
+// update (tracking) or deciding what is an outlier (mapping).
+#include <optional>
+
+#include "aeroptam/core/camera.hpp"
+#include "aeroptam/image/patch.hpp"
+#include "aeroptam/image/patch_warp.hpp"
+#include "aeroptam/image/subpixel.hpp"
+#include "aeroptam/map/map.hpp"
+
+namespace aeroptam::map {
+
+/// A map point predicted in a view.
+struct PredictedPoint {
+  Vec3 p_c = Vec3::Zero();    ///< point in the view's camera frame
+  Vec2 uv = Vec2::Zero();     ///< predicted level-0 pixel
+  Mat2 warp = Mat2::Identity();  ///< d(view level-0 px) / d(source level-0 px)
+  int search_level = 0;       ///< level to search on
+};
+
+/// Projects `point` into a view with pose T_c_w. nullopt when it is behind the camera, outside
+/// the image (with `border` level-0 pixels), or PTAM's level choice rejects the warp.
+std::optional<PredictedPoint> predict_point(const Camera& camera, const SE3& T_c_w, const MapPoint& point,
+                                            int num_levels, double border = 4.0);
+
+struct FindConfig {
+  int max_zmssd = image::kDefaultMaxZmssd;  ///< accept a match only below this score
+  bool subpixel = true;                     ///< refine the match to sub-pixel
+  /// When the refinement does not converge, keep the integer match instead of dropping the point
+  /// (PTAM ignores the refinement's outcome; on textured or slightly mis-warped patches the
+  /// 6x6 Gauss-Newton often fails to meet its 0.03 px test although the match is right).
+  bool keep_unrefined = true;
+  image::SubPixConfig subpix;               ///< settings of the refinement
+};
+
+struct FoundPoint {
+  Vec2 uv = Vec2::Zero();  ///< level-0 pixel of the match
+  int level = 0;           ///< level it was found on
+  int score = 0;           ///< ZMSSD of the integer match
+  bool refined = false;    ///< sub-pixel refinement converged
+};
+
+/// Searches `target` for a predicted point whose source patch lives in `source`, within
+/// `radius_px` level-0 pixels of the prediction (scaled to the search level, at least 2 level
+/// pixels). `search_level_override` >= 0 forces the level (coarse stage). nullopt when nothing
+/// scores below the maximum or the template cannot be built.
+std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
+                                     int search_level_override = -1);
+
+/// The patch axes (see MapPoint) of a point at camera-frame position p_c seen at level-0 pixel uv
+/// in a keyframe with pose T_c_w: one level-0 pixel along u and v on the fronto-parallel plane
+/// through the point, in world coordinates.
+void set_patch_axes(const Camera& camera, const SE3& T_c_w, const Vec2& uv, const Vec3& p_c, MapPoint& point);
+
+}  // namespace aeroptam::map

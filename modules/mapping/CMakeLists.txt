@@ -1,0 +1,3 @@
+aeroptam_module(mapping
+  PUBLIC_DEPS aeroptam::map Threads::Threads
+  PRIVATE_DEPS aeroptam::geometry fmt::fmt)

@@ -1,0 +1,2 @@
+aeroptam_module(relocalisation
+  PUBLIC_DEPS aeroptam::map)

@@ -1,0 +1,3 @@
+aeroptam_module(system
+  PUBLIC_DEPS aeroptam::tracking aeroptam::mapping aeroptam::relocalisation aeroptam::map
+  PRIVATE_DEPS yaml-cpp fmt::fmt)

@@ -1,0 +1,67 @@
+#pragma once
+// System: owns the Map, Tracker, Mapper and Relocaliser and runs one frame at a time on the
+// caller's thread (STYLE.md "The shape of the system"). Two Systems in one process are
+// independent (no globals).
+//
+// Responsible for: wiring the parts, the per-frame sequence (prepare -> relocalisation
+// candidates when lost -> track), end of stream, and notifying observers. Not responsible for:
+// reading frames, writing files, serving the UI (observers and apps do that).
+#include <memory>
+#include <vector>
+
+#include "aeroptam/core/camera.hpp"
+#include "aeroptam/core/result.hpp"
+#include "aeroptam/map/map.hpp"
+#include "aeroptam/mapping/mapper.hpp"
+#include "aeroptam/relocalisation/relocaliser.hpp"
+#include "aeroptam/tracking/tracker.hpp"
+
+namespace aeroptam::system {
+
+struct SystemConfig {
+  tracking::TrackerConfig tracker;
+  mapping::MapperConfig mapper;
+  relocalisation::RelocaliserConfig relocaliser;
+  /// Mapping inline on the caller's thread, in order: bit-identical results run to run.
+  bool deterministic = false;
+  Status validate() const;
+};
+
+/// Receives what the system produced; called on the caller's thread, after each frame.
+class SystemObserver {
+ public:
+  virtual ~SystemObserver() = default;
+  virtual void on_frame(const tracking::FrameResult& result, const map::FrameFeatures& features) = 0;
+};
+
+class System {
+ public:
+  /// Validates `config` (the error names the field) and builds the parts.
+  static Result<std::unique_ptr<System>> create(const Camera& camera, const SystemConfig& config);
+  ~System();
+
+  /// Tracks one 8-bit grey frame (the camera's size) with timestamp t (s).
+  tracking::FrameResult process(const cv::Mat& grey, double t);
+  /// End of stream: lets the mapper finish (final bundle adjustment). Idempotent.
+  void finish();
+
+  std::shared_ptr<const map::MapSnapshot> map_snapshot() const { return map_->snapshot(); }
+  mapping::MapperStats mapper_stats() const { return mapper_->stats(); }
+  void add_observer(SystemObserver* observer) { observers_.push_back(observer); }
+  const Camera& camera() const { return camera_; }
+  const SystemConfig& config() const { return config_; }
+  int relocalisations() const { return relocalisations_; }
+
+ private:
+  System(const Camera& camera, const SystemConfig& config);
+  Camera camera_;
+  SystemConfig config_;
+  std::unique_ptr<map::Map> map_;
+  std::unique_ptr<mapping::Mapper> mapper_;
+  std::unique_ptr<relocalisation::Relocaliser> relocaliser_;
+  std::unique_ptr<tracking::Tracker> tracker_;
+  std::vector<SystemObserver*> observers_;
+  int relocalisations_ = 0;
+};
+
+}  // namespace aeroptam::system

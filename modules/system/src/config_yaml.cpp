@@ -1,0 +1,304 @@
+#include "aeroptam/system/config_yaml.hpp"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include "aeroptam/fast/policy.hpp"
+
+namespace aeroptam::system {
+namespace {
+
+// One description of every field, used both to read and to write (so the two cannot drift).
+// A visitor gets (key, field&) for leaves and (key, lambda) for nested sections.
+template <class V>
+void visit_fields(V& v, image::FastConfig& c) {
+  v("max_redetect_rounds", c.max_redetect_rounds);
+  v("candidate_min_shi_tomasi", c.candidate_min_shi_tomasi);
+  v("candidate_border", c.candidate_border);
+  v("shi_tomasi_half_box", c.shi_tomasi_half_box);
+}
+template <class V>
+void visit_fields(V& v, fast::AdaptiveFastConfig& c) {
+  v("num_i", c.num_i);
+  v("thresh_i", c.thresh_i);
+  v("min_thresh_i", c.min_thresh_i);
+  v("max_thresh_i", c.max_thresh_i);
+  v("least_num", c.least_num);
+  v.named("step_policy", c.step_policy, [](const std::string& t) { return fast::parse_step_policy(t); },
+          [](fast::StepPolicy p) { return fast::to_string(p); });
+  v("gamma", c.gamma);
+  v("min_factor", c.min_factor);
+  v("fixed_step", c.fixed_step);
+  v("raise_factor", c.raise_factor);
+  v("raise_step", c.raise_step);
+  v("raise_every_frame", c.raise_every_frame);
+  v("apply_every_frame", c.apply_every_frame);
+  v("least_num_before_adapting", c.least_num_before_adapting);
+  v("max_rounds", c.max_rounds);
+}
+template <class V>
+void visit_fields(V& v, fast::EthzFastConfig& c) {
+  v("max_patches_per_frame", c.max_patches_per_frame);
+  v("adaptive_thrs_mult", c.adaptive_thrs_mult);
+  v("thresh_i", c.thresh_i);
+  v("min_thresh_i", c.min_thresh_i);
+  v("max_thresh_i", c.max_thresh_i);
+}
+template <class V>
+void visit_fields(V& v, fast::OrbGridConfig& c) {
+  v("cell_size", c.cell_size);
+  v("ini_th_fast", c.ini_th_fast);
+  v("min_th_fast", c.min_th_fast);
+  v("nonmax_suppression", c.nonmax_suppression);
+}
+template <class V>
+void visit_fields(V& v, fast::FastPolicyConfig& c) {
+  v.named("policy", c.policy, [](const std::string& t) { return fast::parse_fast_policy(t); },
+          [](fast::FastPolicy p) { return fast::to_string(p); });
+  v.section("fixed", [&](auto& sub) { sub("thresh_i", c.fixed.thresh_i); });
+  v.section("adaptive", [&](auto& sub) { visit_fields(sub, c.adaptive); });
+  v.section("ethz", [&](auto& sub) { visit_fields(sub, c.ethz); });
+  v.section("orb_grid", [&](auto& sub) { visit_fields(sub, c.orb_grid); });
+}
+template <class V>
+void visit_fields(V& v, image::PyramidConfig& c) {
+  v("num_levels", c.num_levels);
+  v("min_top_level_size", c.min_top_level_size);
+}
+template <class V>
+void visit_fields(V& v, TwoViewConfig& c) {
+  v("ransac_iterations", c.ransac_iterations);
+  v("sigma_px", c.sigma_px);
+  v("homography_ratio", c.homography_ratio);
+  v("min_parallax_deg", c.min_parallax_deg);
+  v("min_point_parallax_deg", c.min_point_parallax_deg);
+  v("min_inliers", c.min_inliers);
+  v("min_good_fraction", c.min_good_fraction);
+  v("ambiguity_ratio", c.ambiguity_ratio);
+}
+template <class V>
+void visit_fields(V& v, tracking::InitialiserConfig& c) {
+  v("max_corners", c.max_corners);
+  v("corner_quality", c.corner_quality);
+  v("corner_min_distance", c.corner_min_distance);
+  v("min_trails", c.min_trails);
+  v("min_median_motion_px", c.min_median_motion_px);
+  v("retry_motion_step_px", c.retry_motion_step_px);
+  v("max_fb_error_px", c.max_fb_error_px);
+  v("klt_window", c.klt_window);
+  v("klt_levels", c.klt_levels);
+  v("max_attempts_per_reference", c.max_attempts_per_reference);
+  v.section("two_view", [&](auto& sub) { visit_fields(sub, c.two_view); });
+}
+template <class V>
+void visit_fields(V& v, tracking::PoseUpdateConfig& c) {
+  v("iterations", c.iterations);
+  v("fix_sigma_after", c.fix_sigma_after);
+  v("min_sigma2", c.min_sigma2);
+  v("prior", c.prior);
+  v("tukey_c", c.tukey_c);
+}
+template <class V>
+void visit_fields(V& v, tracking::TrackerConfig& c) {
+  v.section("pyramid", [&](auto& sub) { visit_fields(sub, c.pyramid); });
+  v.section("fast", [&](auto& sub) { visit_fields(sub, c.fast); });
+  v.section("corner_policy", [&](auto& sub) { visit_fields(sub, c.corner_policy); });
+  v.section("initialiser", [&](auto& sub) { visit_fields(sub, c.initialiser); });
+  v.section("pose", [&](auto& sub) { visit_fields(sub, c.pose); });
+  v("velocity_decay", c.velocity_decay);
+  v("coarse_speed_threshold", c.coarse_speed_threshold);
+  v("coarse_min_points", c.coarse_min_points);
+  v("coarse_max_points", c.coarse_max_points);
+  v("coarse_radius_px", c.coarse_radius_px);
+  v("fine_max_points", c.fine_max_points);
+  v("fine_radius_px", c.fine_radius_px);
+  v("fine_radius_after_coarse_px", c.fine_radius_after_coarse_px);
+  v("max_zmssd", c.find.max_zmssd);
+  v("subpixel", c.find.subpixel);
+  v("keep_unrefined", c.find.keep_unrefined);
+  v("subpixel_iterations", c.find.subpix.max_iterations);
+  v("subpixel_max_shift_px", c.find.subpix.max_shift_px);
+  v("good_ratio", c.good_ratio);
+  v("lost_ratio", c.lost_ratio);
+  v("min_coarse_attempted", c.min_coarse_attempted);
+  v("lost_after_bad_frames", c.lost_after_bad_frames);
+  v("min_inliers", c.min_inliers);
+  v("good_min_inliers", c.good_min_inliers);
+  v("keyframe_min_frames", c.keyframe_min_frames);
+  v("keyframe_distance_ratio", c.keyframe_distance_ratio);
+  v("keyframe_low_overlap_ratio", c.keyframe_low_overlap_ratio);
+  v("keyframe_min_inliers_dodgy", c.keyframe_min_inliers_dodgy);
+  v("seed", c.seed);
+}
+template <class V>
+void visit_fields(V& v, mapping::MapperConfig& c) {
+  v("initial_baseline", c.initial_baseline);
+  v("min_initial_points", c.min_initial_points);
+  v("max_queue", c.max_queue);
+  v("local_ba_neighbours", c.local_ba_neighbours);
+  v("local_ba_iterations", c.local_ba_iterations);
+  v("global_ba_iterations", c.global_ba_iterations);
+  v("global_ba_every", c.global_ba_every);
+  v("epipolar_max_distance_px", c.epipolar_max_distance_px);
+  v("epipolar_depth_sigmas", c.epipolar_depth_sigmas);
+  v("min_depth_ratio", c.min_depth_ratio);
+  v("max_depth_ratio", c.max_depth_ratio);
+  v("candidate_thinning_px", c.candidate_thinning_px);
+  v("epipolar_max_zmssd", c.epipolar_max_zmssd);
+  v("min_parallax_deg", c.min_parallax_deg);
+  v("refind_radius_px", c.refind_radius_px);
+  v("ba_outlier_sigma", c.ba_outlier_sigma);
+  v("max_outliers", c.max_outliers);
+}
+template <class V>
+void visit_fields(V& v, relocalisation::RelocaliserConfig& c) {
+  v("max_candidates", c.max_candidates);
+  v("align_iterations", c.align_iterations);
+  v("max_score_ratio", c.max_score_ratio);
+}
+template <class V>
+void visit_fields(V& v, SystemConfig& c) {
+  v("deterministic", c.deterministic);
+  v.section("tracker", [&](auto& sub) { visit_fields(sub, c.tracker); });
+  v.section("mapper", [&](auto& sub) { visit_fields(sub, c.mapper); });
+  v.section("relocaliser", [&](auto& sub) { visit_fields(sub, c.relocaliser); });
+}
+
+// ---------------------------------------------------------------------------------- reader
+struct Reader {
+  const YAML::Node node;
+  std::string file;
+  std::string prefix;
+  std::optional<Error> error;
+  std::set<std::string> known;
+
+  std::string where(const YAML::Node& n, const std::string& key) const {
+    const auto m = n.Mark();
+    return m.line >= 0 ? fmt::format("{}: {}{}", m.line + 1, prefix, key) : prefix + key;
+  }
+  template <class T>
+  void operator()(const std::string& key, T& field) {
+    known.insert(key);
+    if (error || !node[key]) return;
+    const YAML::Node n = node[key];
+    try {
+      field = n.as<T>();
+    } catch (const YAML::Exception&) {
+      error = make_error(file, where(n, key), fmt::format("expected {}", type_name<T>()));
+    }
+  }
+  template <class T, class Parse, class Print>
+  void named(const std::string& key, T& field, Parse&& parse, Print&&) {
+    std::string text;
+    (*this)(key, text);
+    if (error || !node[key]) return;
+    auto r = parse(text);
+    if (!r) {
+      error = make_error(file, where(node[key], key), r.error().message);
+      return;
+    }
+    field = *r;
+  }
+  template <class F>
+  void section(const std::string& key, F&& f) {
+    known.insert(key);
+    if (error || !node[key]) return;
+    const YAML::Node n = node[key];
+    if (!n.IsMap()) {
+      error = make_error(file, where(n, key), "expected a mapping of settings");
+      return;
+    }
+    Reader sub{n, file, prefix + key + ".", std::nullopt, {}};
+    f(sub);
+    sub.check_unknown();
+    if (sub.error) error = sub.error;
+  }
+  void check_unknown() {
+    if (error) return;
+    for (const auto& kv : node) {
+      const auto key = kv.first.as<std::string>();
+      if (!known.count(key)) {
+        error = make_error(file, where(kv.first, key), "unknown setting");
+        return;
+      }
+    }
+  }
+  template <class T>
+  static const char* type_name() {
+    if constexpr (std::is_same_v<T, std::array<int, 4>>) return "a list of 4 integers (levels 0..3)";
+    else if constexpr (std::is_same_v<T, std::string>) return "a name";
+    else if constexpr (std::is_same_v<T, bool>) return "true or false";
+    else if constexpr (std::is_integral_v<T>) return "an integer";
+    else return "a number";
+  }
+};
+
+// ---------------------------------------------------------------------------------- writer
+struct Writer {
+  YAML::Emitter& out;
+  template <class T>
+  void operator()(const std::string& key, T& field) {
+    if constexpr (std::is_same_v<T, std::array<int, 4>>) {
+      out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (int x : field) out << x;
+      out << YAML::EndSeq;
+    } else {
+      out << YAML::Key << key << YAML::Value << field;
+    }
+  }
+  template <class T, class Parse, class Print>
+  void named(const std::string& key, T& field, Parse&&, Print&& print) {
+    out << YAML::Key << key << YAML::Value << print(field);
+  }
+  template <class F>
+  void section(const std::string& key, F&& f) {
+    out << YAML::Key << key << YAML::Value << YAML::BeginMap;
+    f(*this);
+    out << YAML::EndMap;
+  }
+};
+
+}  // namespace
+
+Result<SystemConfig> parse_system_config(const std::string& yaml, const std::string& name, const SystemConfig& base) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml);
+  } catch (const YAML::ParserException& e) {
+    return make_error(name, std::to_string(e.mark.line + 1), "not valid YAML: " + e.msg);
+  }
+  SystemConfig c = base;
+  if (root.IsNull()) return c;
+  if (!root.IsMap()) return make_error(name, "", "expected a mapping of settings at the top level");
+  Reader r{root, name, "", std::nullopt, {}};
+  visit_fields(r, c);
+  r.check_unknown();
+  if (r.error) return *r.error;
+  if (auto s = c.validate(); !s) return make_error(name, "", s.error().message);
+  return c;
+}
+
+Result<SystemConfig> load_system_config(const std::filesystem::path& path, const SystemConfig& base) {
+  std::ifstream f(path);
+  if (!f) return make_error(path.string(), "", "cannot open the configuration file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_system_config(ss.str(), path.string(), base);
+}
+
+std::string dump_system_config(const SystemConfig& config) {
+  SystemConfig c = config;
+  YAML::Emitter out;
+  out.SetDoublePrecision(10);
+  out << YAML::BeginMap;
+  Writer w{out};
+  visit_fields(w, c);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace aeroptam::system

@@ -1,0 +1,72 @@
+#include <gtest/gtest.h>
+
+#include "aeroptam/system/config_yaml.hpp"
+
+namespace aeroptam::system {
+namespace {
+
+TEST(ConfigYaml, LoadSaveLoadRoundTrip) {
+  SystemConfig c;
+  c.deterministic = true;
+  c.tracker.fine_max_points = 777;
+  c.tracker.initialiser.two_view.min_parallax_deg = 1.7;
+  c.mapper.local_ba_neighbours = 6;
+  c.relocaliser.max_candidates = 5;
+  const std::string text = dump_system_config(c);
+  auto back = parse_system_config(text, "roundtrip.yaml");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(dump_system_config(*back), text);
+  EXPECT_TRUE(back->deterministic);
+  EXPECT_EQ(back->tracker.fine_max_points, 777);
+  EXPECT_DOUBLE_EQ(back->tracker.initialiser.two_view.min_parallax_deg, 1.7);
+  EXPECT_EQ(back->mapper.local_ba_neighbours, 6);
+  EXPECT_EQ(back->relocaliser.max_candidates, 5);
+}
+
+TEST(ConfigYaml, SubsetKeepsDefaults) {
+  auto c = parse_system_config("tracker:\n  fine_radius_px: 12\n", "subset.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_DOUBLE_EQ(c->tracker.fine_radius_px, 12);
+  EXPECT_EQ(c->tracker.fine_max_points, SystemConfig{}.tracker.fine_max_points);
+}
+
+TEST(ConfigYaml, ErrorsNameFileLineAndKey) {
+  auto unknown = parse_system_config("tracker:\n  fine_radius: 12\n", "bad.yaml");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.error().message, "bad.yaml:2: tracker.fine_radius: unknown setting");
+  auto type = parse_system_config("mapper:\n  max_queue: lots\n", "bad.yaml");
+  ASSERT_FALSE(type.ok());
+  EXPECT_EQ(type.error().message, "bad.yaml:2: mapper.max_queue: expected an integer");
+  auto invalid = parse_system_config("mapper:\n  initial_baseline: -2\n", "bad.yaml");
+  ASSERT_FALSE(invalid.ok());
+  EXPECT_NE(invalid.error().message.find("initial_baseline"), std::string::npos);
+  auto syntax = parse_system_config("tracker: [1, 2\n", "bad.yaml");
+  ASSERT_FALSE(syntax.ok());
+  EXPECT_EQ(syntax.error().message.rfind("bad.yaml:", 0), 0u);
+}
+
+}  // namespace
+}  // namespace aeroptam::system
+
+namespace aeroptam::system {
+namespace {
+TEST(ConfigYaml, FastPolicyByNameAndPerLevelLists) {
+  auto c = parse_system_config(
+      "tracker:\n  corner_policy:\n    policy: fixed\n    fixed:\n      thresh_i: [12, 14, 16, 18]\n"
+      "    adaptive:\n      min_thresh_i: [6, 5, 4, 3]\n",
+      "fast.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->tracker.corner_policy.policy, fast::FastPolicy::fixed);
+  EXPECT_EQ(c->tracker.corner_policy.fixed.thresh_i, (image::LevelThresholds{12, 14, 16, 18}));
+  EXPECT_EQ(c->tracker.corner_policy.adaptive.min_thresh_i, (image::LevelThresholds{6, 5, 4, 3}));
+  const auto again = parse_system_config(dump_system_config(*c), "again.yaml");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(dump_system_config(*again), dump_system_config(*c));
+  auto bad = parse_system_config("tracker:\n  corner_policy:\n    policy: magic\n", "fast.yaml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("fast.yaml:3"), std::string::npos);
+  auto short_list = parse_system_config("tracker:\n  corner_policy:\n    fixed:\n      thresh_i: [1, 2]\n", "fast.yaml");
+  EXPECT_FALSE(short_list.ok());
+}
+}  // namespace
+}  // namespace aeroptam::system

@@ -1,0 +1,69 @@
+#pragma once
+// Automatic map initialisation with no key presses (replaces PTAM's two space-bar presses).
+//
+// The first usable frame becomes the reference: its best Shi-Tomasi corners (OpenCV's
+// goodFeaturesToTrack) start "trails" that are followed frame to frame with pyramidal
+// Lucas-Kanade (OpenCV) and a forward-backward check (PTAM's trails, with KLT instead of patch
+// search). When the median trail length shows enough image motion, two-view geometry is tried
+// (homography and essential matrix scored, the better one decomposed, cheirality checked, points
+// triangulated: geometry/two_view.hpp). Pure rotation and a static camera are refused by the
+// parallax test, so the tracker keeps waiting and says why. Too few surviving trails restart the
+// reference on the current frame.
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aeroptam/core/camera.hpp"
+#include "aeroptam/geometry/two_view.hpp"
+#include "aeroptam/map/inbox.hpp"
+#include "aeroptam/map/map.hpp"
+
+namespace aeroptam::tracking {
+
+struct InitialiserConfig {
+  int max_corners = 1000;           ///< PTAM: up to 1000 level-0 corners
+  double corner_quality = 0.005;    ///< goodFeaturesToTrack quality level (relative to the best)
+  double corner_min_distance = 7;   ///< pixels between corners
+  int min_trails = 60;              ///< fewer surviving trails: restart on the current frame
+  double min_median_motion_px = 12; ///< median trail length before two-view is tried
+  double retry_motion_step_px = 4;  ///< after a refusal, wait for this much more motion
+  double max_fb_error_px = 1.414;   ///< forward-backward check (PTAM: sqrt 2)
+  int klt_window = 21;
+  int klt_levels = 3;
+  /// Restart the reference after this many refused two-view attempts (the reference is
+  /// probably bad: motion blur, a moving object).
+  int max_attempts_per_reference = 12;
+  TwoViewConfig two_view;
+  Status validate() const;
+};
+
+class Initialiser {
+ public:
+  /// `make_candidates` fills a frame's mapper candidates (both keyframes need them).
+  Initialiser(const Camera& camera, InitialiserConfig config,
+              std::function<void(map::FrameFeatures&)> make_candidates);
+
+  /// Feeds one frame. Returns a proposal when two-view geometry succeeded with this frame as the
+  /// second view; otherwise nullopt and `status` says what it is waiting for.
+  std::optional<map::InitialMapProposal> add_frame(const std::shared_ptr<map::FrameFeatures>& frame,
+                                                   std::string& status);
+  void reset();
+  int trail_count() const { return static_cast<int>(current_.size()); }
+
+ private:
+  void start_reference(const std::shared_ptr<map::FrameFeatures>& frame);
+
+  Camera camera_;
+  InitialiserConfig config_;
+  std::function<void(map::FrameFeatures&)> make_candidates_;
+  std::shared_ptr<map::FrameFeatures> reference_;
+  cv::Mat previous_;                  // level-0 image of the previous frame
+  std::vector<cv::Point2f> origin_;   // trail start (reference frame)
+  std::vector<cv::Point2f> current_;  // trail end (previous frame)
+  double next_attempt_motion_px_ = 0;
+  int attempts_ = 0;
+};
+
+}  // namespace aeroptam::tracking

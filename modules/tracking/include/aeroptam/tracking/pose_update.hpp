@@ -1,0 +1,49 @@
+#pragma once
+// Robust camera pose update from 2D-3D measurements (PTAM's Tracker::CalcPoseUpdate): Gauss-Newton
+// on the 6-DoF pose with Tukey M-estimator weights, the scale estimated from the median residual.
+//
+// Model: for measurement i with world point p_i, observed level-0 pixel z_i and pyramid-level
+// noise sigma_i = 2^level_i, the residual is e_i = (z_i - project(T_c_w p_i)) / sigma_i. The pose
+// is updated on the left, T_c_w <- exp(delta) T_c_w, solving
+//   (J^T W J + prior I) delta = J^T W e,   J_i = (1/sigma_i) dproject/dp_c [I | -hat(p_c)],
+// with Tukey weights w_i = (1 - (|e_i|/c)^2)^2 for |e_i| < c, c = 4.6851 sigma_hat, and
+//   sigma_hat^2 = (1.4826 (1 + 5/(2n - 6)))^2 median(|e_i|^2)      (PTAM's Tukey::FindSigmaSquared)
+// re-estimated each iteration until `fix_sigma_after`, then held at max(sigma_hat^2, min_sigma2).
+#include <vector>
+
+#include "aeroptam/core/camera.hpp"
+#include "aeroptam/core/lie.hpp"
+
+namespace aeroptam::tracking {
+
+struct PoseMeasurement {
+  Vec3 p_w = Vec3::Zero();  ///< map point, world frame
+  Vec2 uv = Vec2::Zero();   ///< observed level-0 pixel (distorted image)
+  double sigma_px = 1.0;    ///< measurement noise, pixels (2^level)
+};
+
+struct PoseUpdateConfig {
+  int iterations = 10;          ///< Gauss-Newton iterations (PTAM: 10 per stage)
+  int fix_sigma_after = 5;      ///< iterations after which sigma is no longer re-estimated
+  double min_sigma2 = 1.0;      ///< floor of sigma_hat^2 in normalised units (PTAM: 1 coarse, 16 fine)
+  double prior = 1e-6;          ///< diagonal damping keeping the normal equations well conditioned
+  double tukey_c = 4.6851;      ///< Tukey constant (95% efficiency)
+  double converged_step = 1e-10;  ///< stop when |delta|^2 falls below this
+};
+
+struct PoseUpdateResult {
+  SE3 T_c_w;
+  int iterations = 0;
+  int inliers = 0;              ///< measurements with non-zero final weight
+  double sigma2 = 0;            ///< final robust scale (normalised units^2)
+  double rms_inlier_px = 0;     ///< RMS reprojection error of inliers, level-0 pixels
+  std::vector<double> weights;  ///< final Tukey weight per measurement (0 = outlier)
+};
+
+/// Robust Gauss-Newton pose refinement starting from T_c_w_init. Measurements that do not project
+/// (behind the camera) get weight 0. With fewer than 4 usable measurements the pose is returned
+/// unchanged with inliers = 0.
+PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const std::vector<PoseMeasurement>& ms,
+                             const PoseUpdateConfig& config);
+
+}  // namespace aeroptam::tracking

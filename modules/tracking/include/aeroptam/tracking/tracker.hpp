@@ -1,0 +1,154 @@
+#pragma once
+// The Tracker (PTAM's Tracker): one frame in, one pose out, on the caller's thread.
+//
+// Responsible for: building the frame's features (pyramid, FAST corners through the threshold
+// policy, small blurry image), automatic initialisation (tracked corners, two-view geometry:
+// proposed to the mapper), the motion model, the coarse-to-fine patch search and robust pose
+// update, the tracking quality, keyframe proposals and tracking from relocalisation candidates.
+// Not responsible for: changing the map (it only proposes, through map::MapperInbox), finding
+// relocalisation candidates (the Relocaliser), or outputs.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "aeroptam/core/camera.hpp"
+#include "aeroptam/core/lie.hpp"
+#include "aeroptam/fast/policy.hpp"
+#include "aeroptam/image/fast_detector.hpp"
+#include "aeroptam/image/small_blurry_image.hpp"
+#include "aeroptam/map/inbox.hpp"
+#include "aeroptam/map/map.hpp"
+#include "aeroptam/map/point_finder.hpp"
+#include "aeroptam/tracking/initialiser.hpp"
+#include "aeroptam/tracking/pose_update.hpp"
+
+namespace aeroptam::tracking {
+
+enum class TrackingStatus { kInitialising, kGood, kDodgy, kLost };
+const char* to_string(TrackingStatus s);
+
+struct TrackerConfig {
+  image::PyramidConfig pyramid;
+  image::FastConfig fast;
+  /// How FAST thresholds are chosen (default: the paper's adaptive policy). The adaptive
+  /// policy's corner targets are for 640x480 and are scaled to the camera's image area.
+  fast::FastPolicyConfig corner_policy;
+  image::SbiConfig sbi;
+  InitialiserConfig initialiser;
+  /// Motion model: v <- decay (0.5 delta + 0.5 v) per frame (PTAM: 0.9).
+  double velocity_decay = 0.9;
+  /// Coarse stage when the predicted motion per frame is fast: translation / mean scene depth
+  /// plus rotation (rad) above this (PTAM: 0.006, in its map units).
+  double coarse_speed_threshold = 0.006;
+  int coarse_min_points = 20;   ///< fewer usable coarse points: skip the coarse stage
+  int coarse_max_points = 60;   ///< PTAM: 20..60 (the paper says 50)
+  double coarse_radius_px = 30; ///< level-0 pixels (doubled after a relocalisation)
+  int fine_max_points = 1000;
+  double fine_radius_px = 10;               ///< level-0 pixels
+  double fine_radius_after_coarse_px = 5;   ///< PTAM: 5 once the coarse stage has corrected the pose
+  PoseUpdateConfig pose;
+  map::FindConfig find;
+  /// Quality: GOOD when found/attempted > good_ratio; BAD when the found fraction of the two
+  /// coarsest levels < lost_ratio (with more than min_coarse_attempted attempted); DODGY between.
+  double good_ratio = 0.3;
+  double lost_ratio = 0.13;
+  int min_coarse_attempted = 10;
+  /// Consecutive BAD frames before the tracker declares itself lost (PTAM: 3).
+  int lost_after_bad_frames = 3;
+  /// Fewest inliers of the pose update for a frame to count as tracked at all.
+  int min_inliers = 12;
+  /// This many inliers make a frame GOOD whatever the ratios (occlusion near an obstacle).
+  int good_min_inliers = 80;
+  /// Keyframes: tracking GOOD, at least this many frames since the last keyframe (PTAM 20,
+  /// tum_ardrone 10), mapper queue below its limit, and distance to the nearest keyframe / mean
+  /// depth above keyframe_distance_ratio.
+  int keyframe_min_frames = 8;
+  double keyframe_distance_ratio = 0.08;
+  /// Force a keyframe (if GOOD) when the found fraction of map points falls below this, even if
+  /// the distance rule is not met (the view is leaving the map).
+  double keyframe_low_overlap_ratio = 0.5;
+  /// A DODGY frame with at least this many inliers may still become a keyframe.
+  int keyframe_min_inliers_dodgy = 60;
+  std::uint32_t seed = 1;
+  Status validate() const;
+};
+
+/// Per-frame outcome, for outputs and tests.
+struct FrameResult {
+  std::int64_t index = 0;
+  double t = 0;
+  TrackingStatus status = TrackingStatus::kInitialising;
+  std::optional<SE3> T_c_w;                   ///< when tracked (GOOD or DODGY)
+  std::array<int, map::kLevels> attempted{};  ///< points searched per level
+  std::array<int, map::kLevels> found{};      ///< points found per level
+  std::array<int, map::kLevels> corners{};    ///< FAST corners per level
+  std::array<int, map::kLevels> thresholds{}; ///< FAST thresholds used per level
+  int inliers = 0;
+  bool coarse_stage = false;
+  bool keyframe_proposed = false;
+  bool relocalised = false;
+  bool initialised_here = false;  ///< the map was created with this frame as the second keyframe
+  std::string message;            ///< what the tracker is waiting for, in words
+};
+
+class Tracker {
+ public:
+  /// `inbox` (the mapper) and `map` must outlive the tracker. `config` must be valid (checked).
+  Tracker(const Camera& camera, TrackerConfig config, const map::Map& map, map::MapperInbox& inbox);
+
+  /// Builds the features of one 8-bit grey frame of the camera's size (checked by the caller).
+  std::shared_ptr<map::FrameFeatures> prepare(const cv::Mat& grey, double t);
+
+  /// Tracks one prepared frame. When lost, `relocalisation_poses` are tried in order (the first
+  /// that tracks GOOD wins).
+  FrameResult track(const std::shared_ptr<map::FrameFeatures>& frame,
+                    const std::vector<SE3>& relocalisation_poses = {});
+
+  bool lost() const { return lost_; }
+  bool initialised() const { return initialised_; }
+  /// Current pose estimate (last tracked frame).
+  const SE3& pose() const { return T_c_w_; }
+  /// Forgets the map-relative state (after the map was reset).
+  void reset();
+
+  const fast::CornerDetector& detector() const { return detector_; }
+
+ private:
+  struct Attempt {
+    SE3 T_c_w;
+    std::array<int, map::kLevels> attempted{};
+    std::array<int, map::kLevels> found{};
+    std::vector<map::Measurement> measurements;  // inliers of the final pose update
+    int inliers = 0;
+    bool coarse = false;
+    TrackingStatus quality = TrackingStatus::kLost;
+    double median_depth = 1.0;
+  };
+  Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
+                     bool after_recovery);
+  TrackingStatus assess(const Attempt& a, bool strict) const;
+  bool want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
+  void make_candidates(map::FrameFeatures& f);
+
+  Camera camera_;
+  TrackerConfig config_;
+  const map::Map& map_;
+  map::MapperInbox& inbox_;
+  fast::CornerDetector detector_;
+  Initialiser initialiser_;
+  std::mt19937 rng_;
+
+  bool initialised_ = false;
+  bool lost_ = false;
+  int bad_frames_ = 0;
+  std::int64_t frame_index_ = -1;
+  std::int64_t last_keyframe_frame_ = 0;
+  SE3 T_c_w_;
+  Vec6 velocity_ = Vec6::Zero();  // log(T_k T_{k-1}^-1), decayed
+};
+
+}  // namespace aeroptam::tracking

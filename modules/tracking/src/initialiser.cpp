@@ -1,0 +1,131 @@
+#include "aeroptam/tracking/initialiser.hpp"
+
+#include <algorithm>
+#include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace aeroptam::tracking {
+
+Status InitialiserConfig::validate() const {
+  if (max_corners < 20) return make_error("", "initialiser.max_corners", "expected at least 20");
+  if (min_trails < 8) return make_error("", "initialiser.min_trails", "expected at least 8");
+  if (!(min_median_motion_px > 0)) return make_error("", "initialiser.min_median_motion_px", "expected > 0");
+  if (!(max_fb_error_px > 0)) return make_error("", "initialiser.max_fb_error_px", "expected > 0");
+  if (klt_window < 5 || klt_levels < 0) return make_error("", "initialiser.klt_window", "expected >= 5");
+  return two_view.validate();
+}
+
+Initialiser::Initialiser(const Camera& camera, InitialiserConfig config,
+                         std::function<void(map::FrameFeatures&)> make_candidates)
+    : camera_(camera), config_(std::move(config)), make_candidates_(std::move(make_candidates)) {}
+
+void Initialiser::reset() {
+  reference_.reset();
+  previous_.release();
+  origin_.clear();
+  current_.clear();
+  attempts_ = 0;
+  next_attempt_motion_px_ = 0;
+}
+
+void Initialiser::start_reference(const std::shared_ptr<map::FrameFeatures>& frame) {
+  reset();
+  const cv::Mat& img = frame->pyramid.level(0);
+  std::vector<cv::Point2f> corners;
+  cv::Mat mask(img.size(), CV_8UC1, cv::Scalar(0));
+  const int border = 12;
+  if (img.cols > 2 * border && img.rows > 2 * border)
+    mask(cv::Rect(border, border, img.cols - 2 * border, img.rows - 2 * border)).setTo(255);
+  cv::goodFeaturesToTrack(img, corners, config_.max_corners, config_.corner_quality, config_.corner_min_distance, mask);
+  if (static_cast<int>(corners.size()) < config_.min_trails) return;  // try again next frame
+  reference_ = frame;
+  previous_ = img;
+  origin_ = corners;
+  current_ = corners;
+  next_attempt_motion_px_ = config_.min_median_motion_px;
+}
+
+std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_ptr<map::FrameFeatures>& frame,
+                                                              std::string& status) {
+  if (!reference_) {
+    start_reference(frame);
+    status = reference_ ? fmt::format("initialising: reference frame with {} corners", origin_.size())
+                        : "initialising: too few corners for a reference frame";
+    return std::nullopt;
+  }
+  const cv::Mat& img = frame->pyramid.level(0);
+  std::vector<cv::Point2f> next, back;
+  std::vector<unsigned char> ok_f, ok_b;
+  std::vector<float> err;
+  const cv::Size win(config_.klt_window, config_.klt_window);
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  cv::calcOpticalFlowPyrLK(previous_, img, current_, next, ok_f, err, win, config_.klt_levels, term);
+  cv::calcOpticalFlowPyrLK(img, previous_, next, back, ok_b, err, win, config_.klt_levels, term);
+  std::vector<cv::Point2f> o2, c2;
+  const double fb2 = config_.max_fb_error_px * config_.max_fb_error_px;
+  for (size_t i = 0; i < next.size(); ++i) {
+    if (!ok_f[i] || !ok_b[i]) continue;
+    const cv::Point2f d = back[i] - current_[i];
+    if (d.dot(d) > fb2) continue;
+    if (!camera_.in_image(Vec2(next[i].x, next[i].y), 4.0)) continue;
+    o2.push_back(origin_[i]);
+    c2.push_back(next[i]);
+  }
+  origin_ = std::move(o2);
+  current_ = std::move(c2);
+  previous_ = img;
+  if (static_cast<int>(current_.size()) < config_.min_trails) {
+    const size_t lost_with = current_.size();
+    start_reference(frame);
+    status = fmt::format("initialising: only {} trails survived, restarted the reference", lost_with);
+    return std::nullopt;
+  }
+  std::vector<double> motion;
+  motion.reserve(current_.size());
+  for (size_t i = 0; i < current_.size(); ++i) {
+    const cv::Point2f d = current_[i] - origin_[i];
+    motion.push_back(std::sqrt(d.dot(d)));
+  }
+  std::nth_element(motion.begin(), motion.begin() + static_cast<std::ptrdiff_t>(motion.size() / 2), motion.end());
+  const double median_motion = motion[motion.size() / 2];
+  if (median_motion < next_attempt_motion_px_) {
+    status = fmt::format("initialising: waiting for parallax ({} trails, median motion {:.1f} px of {:.1f})",
+                         current_.size(), median_motion, next_attempt_motion_px_);
+    return std::nullopt;
+  }
+  std::vector<Vec3> b0, b1;
+  b0.reserve(current_.size());
+  b1.reserve(current_.size());
+  for (size_t i = 0; i < current_.size(); ++i) {
+    b0.push_back(camera_.unproject(Vec2(origin_[i].x, origin_[i].y)));
+    b1.push_back(camera_.unproject(Vec2(current_[i].x, current_[i].y)));
+  }
+  const double focal = 0.5 * (camera_.fx() + camera_.fy());
+  auto tv = initialise_two_view(b0, b1, focal, config_.two_view);
+  if (!tv) {
+    ++attempts_;
+    next_attempt_motion_px_ = median_motion + config_.retry_motion_step_px;
+    status = "initialising: two-view refused: " + tv.error().message;
+    if (attempts_ >= config_.max_attempts_per_reference) start_reference(frame);
+    return std::nullopt;
+  }
+  map::InitialMapProposal p;
+  make_candidates_(*reference_);
+  make_candidates_(*frame);
+  p.first = reference_;
+  p.second = frame;
+  p.T_c1_c0 = tv->T_1_0;
+  for (size_t i = 0; i < current_.size(); ++i) {
+    if (!tv->inliers[i] || !tv->triangulated[i]) continue;
+    p.uv0.emplace_back(origin_[i].x, origin_[i].y);
+    p.uv1.emplace_back(current_[i].x, current_[i].y);
+    p.p_c0.push_back(tv->points_0[i]);
+  }
+  status = fmt::format("initialising: two-view {} with {} points, median parallax {:.2f} deg",
+                       to_string(tv->model), p.p_c0.size(), tv->median_parallax_deg);
+  reset();
+  return p;
+}
+
+}  // namespace aeroptam::tracking

@@ -1,0 +1,93 @@
+#include "aeroptam/tracking/pose_update.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+namespace aeroptam::tracking {
+namespace {
+
+double tukey_sigma2(std::vector<double>& sq_errors) {
+  // PTAM's Tukey::FindSigmaSquared: robust scale from the median of squared errors with a small-
+  // sample correction.
+  const size_t n = sq_errors.size();
+  if (n == 0) return 0.0;
+  std::nth_element(sq_errors.begin(), sq_errors.begin() + static_cast<std::ptrdiff_t>(n / 2), sq_errors.end());
+  const double median = sq_errors[n / 2];
+  const double corr = n > 3 ? 1.0 + 5.0 / (2.0 * static_cast<double>(n) - 6.0) : 2.0;
+  return 1.4826 * 1.4826 * corr * corr * median;
+}
+
+}  // namespace
+
+PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const std::vector<PoseMeasurement>& ms,
+                             const PoseUpdateConfig& config) {
+  PoseUpdateResult out;
+  out.T_c_w = T_c_w_init;
+  out.weights.assign(ms.size(), 0.0);
+  if (ms.size() < 4) return out;
+
+  std::vector<Vec2> err(ms.size());
+  std::vector<Mat26> jac(ms.size());
+  std::vector<char> valid(ms.size());
+  std::vector<double> sq;
+  sq.reserve(ms.size());
+  double sigma2 = config.min_sigma2;
+
+  for (int it = 0; it < config.iterations; ++it) {
+    sq.clear();
+    for (size_t i = 0; i < ms.size(); ++i) {
+      const Vec3 p_c = out.T_c_w * ms[i].p_w;
+      Mat23 J_proj;
+      const auto uv = camera.project(p_c, &J_proj);
+      valid[i] = uv.has_value();
+      if (!uv) continue;
+      const double inv_sigma = 1.0 / ms[i].sigma_px;
+      err[i] = (ms[i].uv - *uv) * inv_sigma;
+      jac[i] = inv_sigma * J_proj * SE3::point_jacobian_left(p_c);
+      sq.push_back(err[i].squaredNorm());
+    }
+    if (sq.size() < 4) break;
+    if (it < config.fix_sigma_after) sigma2 = std::max(tukey_sigma2(sq), config.min_sigma2);
+    const double c2 = config.tukey_c * config.tukey_c * sigma2;
+
+    Mat6 H = config.prior * Mat6::Identity();
+    Vec6 b = Vec6::Zero();
+    for (size_t i = 0; i < ms.size(); ++i) {
+      if (!valid[i]) continue;
+      const double e2 = err[i].squaredNorm();
+      if (e2 >= c2) continue;
+      const double t = 1.0 - e2 / c2;
+      const double w = t * t;
+      H.noalias() += w * jac[i].transpose() * jac[i];
+      b.noalias() += w * jac[i].transpose() * err[i];
+    }
+    const Vec6 delta = H.ldlt().solve(b);
+    if (!delta.allFinite()) break;
+    out.T_c_w = SE3::exp(delta) * out.T_c_w;
+    out.iterations = it + 1;
+    if (delta.squaredNorm() < config.converged_step) break;
+  }
+
+  // Final weights and statistics at the final pose.
+  const double c2 = config.tukey_c * config.tukey_c * sigma2;
+  double sum_sq_px = 0;
+  out.inliers = 0;
+  for (size_t i = 0; i < ms.size(); ++i) {
+    const auto uv = camera.project(out.T_c_w * ms[i].p_w);
+    if (!uv) continue;
+    const Vec2 e_px = ms[i].uv - *uv;
+    const double e2 = e_px.squaredNorm() / (ms[i].sigma_px * ms[i].sigma_px);
+    if (e2 >= c2) continue;
+    const double t = 1.0 - e2 / c2;
+    out.weights[i] = t * t;
+    ++out.inliers;
+    sum_sq_px += e_px.squaredNorm();
+  }
+  out.sigma2 = sigma2;
+  out.rms_inlier_px = out.inliers > 0 ? std::sqrt(sum_sq_px / out.inliers) : 0.0;
+  return out;
+}
+
+}  // namespace aeroptam::tracking

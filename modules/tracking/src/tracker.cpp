@@ -1,0 +1,355 @@
+#include "aeroptam/tracking/tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "aeroptam/image/pyramid.hpp"
+
+namespace aeroptam::tracking {
+
+const char* to_string(TrackingStatus s) {
+  switch (s) {
+    case TrackingStatus::kInitialising: return "initialising";
+    case TrackingStatus::kGood: return "good";
+    case TrackingStatus::kDodgy: return "dodgy";
+    case TrackingStatus::kLost: return "lost";
+  }
+  return "?";
+}
+
+Status TrackerConfig::validate() const {
+  if (auto s = pyramid.validate(); !s) return s;
+  if (auto s = fast.validate(); !s) return s;
+  if (auto s = corner_policy.validate(); !s) return s;
+  if (auto s = sbi.validate(); !s) return s;
+  if (auto s = initialiser.validate(); !s) return s;
+  if (!(velocity_decay >= 0 && velocity_decay <= 1)) return make_error("", "velocity_decay", "expected a value in [0, 1]");
+  if (coarse_min_points < 4 || coarse_max_points < coarse_min_points)
+    return make_error("", "coarse_min_points", "expected 4 <= coarse_min_points <= coarse_max_points");
+  if (fine_max_points < 10) return make_error("", "fine_max_points", "expected at least 10");
+  if (!(fine_radius_px > 0) || !(coarse_radius_px > 0) || !(fine_radius_after_coarse_px > 0))
+    return make_error("", "fine_radius_px", "expected positive search radii");
+  if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
+  if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
+  if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
+  if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
+  return {};
+}
+
+namespace {
+fast::CornerDetector make_detector(const Camera& camera, const TrackerConfig& config) {
+  fast::FastPolicyConfig pc = config.corner_policy;
+  pc.adaptive = fast::scale_targets_to_image(pc.adaptive, camera.width(), camera.height());
+  auto d = fast::CornerDetector::create(pc, config.fast);
+  AEROPTAM_CHECK(d.ok(), d.ok() ? "" : d.error().message);
+  return std::move(d).value();
+}
+}  // namespace
+
+Tracker::Tracker(const Camera& camera, TrackerConfig config, const map::Map& map, map::MapperInbox& inbox)
+    : camera_(camera),
+      config_(std::move(config)),
+      map_(map),
+      inbox_(inbox),
+      detector_(make_detector(camera_, config_)),
+      initialiser_(camera, config_.initialiser, [this](map::FrameFeatures& f) { make_candidates(f); }),
+      rng_(config_.seed) {
+  AEROPTAM_CHECK(config_.validate().ok(), config_.validate().error().message);
+}
+
+void Tracker::reset() {
+  initialised_ = false;
+  lost_ = false;
+  bad_frames_ = 0;
+  velocity_ = Vec6::Zero();
+  initialiser_.reset();
+}
+
+std::shared_ptr<map::FrameFeatures> Tracker::prepare(const cv::Mat& grey, double t) {
+  auto f = std::make_shared<map::FrameFeatures>();
+  f->t = t;
+  auto st = f->pyramid.assign(grey, config_.pyramid);
+  AEROPTAM_CHECK(st.ok(), st.ok() ? "" : st.error().message);
+  // A frame that could become a keyframe lets the adaptive policy run its keyframe loop.
+  const bool kf_candidate = !initialised_ || (frame_index_ + 1 - last_keyframe_frame_) >= config_.keyframe_min_frames;
+  detector_.detect(f->pyramid, f->corners, kf_candidate);
+  f->sbi = image::SmallBlurryImage::from_pyramid(f->pyramid, config_.sbi);
+  return f;
+}
+
+void Tracker::make_candidates(map::FrameFeatures& f) {
+  if (f.candidates.num_levels > 0) return;
+  detector_.detect_candidates(f.pyramid, f.corners, f.candidates);
+}
+
+TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
+  int att = 0, fnd = 0, att_c = 0, fnd_c = 0;
+  for (int l = 0; l < map::kLevels; ++l) {
+    att += a.attempted[static_cast<size_t>(l)];
+    fnd += a.found[static_cast<size_t>(l)];
+    if (l >= 2) {
+      att_c += a.attempted[static_cast<size_t>(l)];
+      fnd_c += a.found[static_cast<size_t>(l)];
+    }
+  }
+  if (att == 0 || a.inliers < config_.min_inliers) return TrackingStatus::kLost;
+  const double ratio = static_cast<double>(a.inliers) / att;
+  // PTAM judges by ratios alone. Points hidden behind a close obstacle are attempted and never
+  // found, so the ratios fall while hundreds of inliers still pin the pose down: enough inliers
+  // overrule the ratios (points that disagree with the pose get zero Tukey weight, so a wrong
+  // pose cannot collect them).
+  // A relocalisation hypothesis must pass PTAM's ratio test itself (strict).
+  const bool many = !strict && a.inliers >= config_.good_min_inliers;
+  if (!many && att_c > config_.min_coarse_attempted && static_cast<double>(fnd_c) / att_c < config_.lost_ratio)
+    return TrackingStatus::kLost;
+  if (ratio > config_.good_ratio || many) return TrackingStatus::kGood;
+  return TrackingStatus::kDodgy;
+}
+
+Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
+                                     bool after_recovery) {
+  Attempt a;
+  a.T_c_w = T_pred;
+  const int levels = f.pyramid.num_levels();
+  struct Cand {
+    size_t point;
+    map::PredictedPoint pred;
+  };
+  std::vector<Cand> cands;
+  auto predict_all = [&](const SE3& T) {
+    cands.clear();
+    for (size_t i = 0; i < snap.points.size(); ++i) {
+      if (auto pred = map::predict_point(camera_, T, snap.points[i], levels)) cands.push_back({i, *pred});
+    }
+  };
+  auto source_of = [&](const map::MapPoint& p) -> const map::FrameFeatures* {
+    const auto* kf = snap.keyframe(p.source_kf);
+    return kf ? kf->features.get() : nullptr;
+  };
+
+  predict_all(T_pred);
+  // Coarse stage: few points on the coarse levels, large radius, when the motion is fast.
+  const double speed = velocity_.head<3>().norm() / std::max(1e-9, snap.keyframes.empty() ? 1.0 : snap.keyframes.back().depth_mean) +
+                       velocity_.tail<3>().norm();
+  double fine_radius = config_.fine_radius_px;
+  if (speed > config_.coarse_speed_threshold || after_recovery) {
+    std::vector<size_t> coarse;
+    for (size_t k = 0; k < cands.size(); ++k) {
+      if (cands[k].pred.search_level >= std::max(0, levels - 2)) coarse.push_back(k);
+    }
+    if (static_cast<int>(coarse.size()) >= config_.coarse_min_points) {
+      std::shuffle(coarse.begin(), coarse.end(), rng_);
+      // Prefer the coarsest level (PTAM searches level 3 first).
+      std::stable_sort(coarse.begin(), coarse.end(),
+                       [&](size_t x, size_t y) { return cands[x].pred.search_level > cands[y].pred.search_level; });
+      const int n = std::min<int>(static_cast<int>(coarse.size()), config_.coarse_max_points * (after_recovery ? 2 : 1));
+      const double radius = config_.coarse_radius_px * (after_recovery ? 2.0 : 1.0);
+      std::vector<PoseMeasurement> ms;
+      for (int k = 0; k < n; ++k) {
+        const auto& c = cands[coarse[static_cast<size_t>(k)]];
+        const auto& p = snap.points[c.point];
+        const auto* src = source_of(p);
+        if (!src) continue;
+        const auto hit = map::find_point(c.pred, p, *src, f, radius, config_.find);
+        if (hit) ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
+      }
+      if (static_cast<int>(ms.size()) >= config_.coarse_min_points / 2) {
+        const auto upd = update_pose(camera_, T_pred, ms, config_.pose);
+        if (upd.inliers >= 6) {
+          a.T_c_w = upd.T_c_w;
+          a.coarse = true;
+          fine_radius = config_.fine_radius_after_coarse_px;
+          predict_all(a.T_c_w);
+        }
+      }
+    }
+  }
+
+  // Fine stage: up to fine_max_points, every level.
+  std::vector<size_t> order(cands.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  if (static_cast<int>(order.size()) > config_.fine_max_points) {
+    std::shuffle(order.begin(), order.end(), rng_);
+    order.resize(static_cast<size_t>(config_.fine_max_points));
+    std::sort(order.begin(), order.end());
+  }
+  std::vector<PoseMeasurement> ms;
+  std::vector<map::Measurement> found;
+  ms.reserve(order.size());
+  found.reserve(order.size());
+  for (size_t k : order) {
+    const auto& c = cands[k];
+    const auto& p = snap.points[c.point];
+    const auto* src = source_of(p);
+    if (!src) continue;
+    ++a.attempted[static_cast<size_t>(c.pred.search_level)];
+    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, config_.find);
+    if (!hit) continue;
+    ++a.found[static_cast<size_t>(hit->level)];
+    ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
+    found.push_back({p.id, hit->uv, hit->level, false});
+  }
+  const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose);
+  a.T_c_w = upd.T_c_w;
+  a.inliers = upd.inliers;
+  std::vector<double> depths;
+  for (size_t i = 0; i < found.size(); ++i) {
+    if (upd.weights[i] <= 0) continue;
+    a.measurements.push_back(found[i]);
+    depths.push_back((a.T_c_w * ms[i].p_w).z());
+  }
+  if (!depths.empty()) {
+    std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(depths.size() / 2), depths.end());
+    a.median_depth = depths[depths.size() / 2];
+  }
+  a.quality = assess(a, false);
+  return a;
+}
+
+bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const {
+  // PTAM adds keyframes only when tracking is GOOD. A view that leaves the map (flying up to an
+  // obstacle: the points behind it are occluded) turns DODGY exactly when it needs new points
+  // most, so a DODGY frame with enough inliers may become a keyframe too.
+  const bool usable = a.quality == TrackingStatus::kGood ||
+                      (a.quality == TrackingStatus::kDodgy && a.inliers >= config_.keyframe_min_inliers_dodgy);
+  if (!usable) return false;
+  if (frame_index_ - last_keyframe_frame_ < config_.keyframe_min_frames) return false;
+  // The paper's least_num: too few corners on the two finest levels for a keyframe.
+  if (!detector_.is_keyframe_candidate(f.corners.counts())) return false;
+  if (inbox_.queue_size() >= 3) return false;
+  const Vec3 c = a.T_c_w.inverse().translation();
+  double nearest = 1e300;
+  for (const auto& kf : snap.keyframes) nearest = std::min(nearest, (kf.T_c_w.inverse().translation() - c).norm());
+  if (nearest / std::max(1e-9, a.median_depth) > config_.keyframe_distance_ratio) return true;
+  // The view is leaving the mapped area: few of the points it could see were found.
+  int att = 0;
+  for (int n : a.attempted) att += n;
+  return att > 0 && static_cast<double>(a.inliers) / att < config_.keyframe_low_overlap_ratio &&
+         nearest / std::max(1e-9, a.median_depth) > 0.5 * config_.keyframe_distance_ratio;
+}
+
+FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, const std::vector<SE3>& relocalisation_poses) {
+  ++frame_index_;
+  FrameResult r;
+  r.index = frame_index_;
+  r.t = frame->t;
+  for (int l = 0; l < map::kLevels; ++l) {
+    r.corners[static_cast<size_t>(l)] = l < frame->corners.num_levels ? static_cast<int>(frame->corners.levels[static_cast<size_t>(l)].size()) : 0;
+    r.thresholds[static_cast<size_t>(l)] = frame->corners.thresholds[static_cast<size_t>(l)];
+  }
+
+  // ---- initialisation ---------------------------------------------------------------------
+  if (!initialised_) {
+    const auto state = inbox_.init_state();
+    if (state == map::InitState::kFailed) {
+      r.message = "initialising: the mapper refused the initial map (" + inbox_.init_failure() + "); starting over";
+      inbox_.acknowledge_init_failure();
+      initialiser_.reset();
+    }
+    if (state == map::InitState::kNone || state == map::InitState::kFailed) {
+      auto proposal = initialiser_.add_frame(frame, r.message);
+      if (proposal) inbox_.submit_initialisation(std::move(*proposal));
+    }
+    if (inbox_.init_state() == map::InitState::kDone) {
+      const auto snap = map_.snapshot();
+      initialised_ = true;
+      lost_ = false;
+      bad_frames_ = 0;
+      velocity_ = Vec6::Zero();
+      T_c_w_ = snap->keyframes.back().T_c_w;
+      last_keyframe_frame_ = frame_index_;
+      r.initialised_here = frame.get() == snap->keyframes.back().features.get();
+      if (r.initialised_here) {
+        r.status = TrackingStatus::kGood;
+        r.T_c_w = T_c_w_;
+        r.message = fmt::format("initialised: {} keyframes, {} points", snap->keyframes.size(), snap->points.size());
+        return r;
+      }
+      // The map was built from an older frame (threaded mode): track this one normally below.
+    } else {
+      r.status = TrackingStatus::kInitialising;
+      if (inbox_.init_state() == map::InitState::kPending && r.message.empty())
+        r.message = "initialising: the mapper is building the initial map";
+      return r;
+    }
+  }
+
+  const auto snap = map_.snapshot();
+  if (snap->empty()) {
+    // The map was reset under us.
+    reset();
+    r.status = TrackingStatus::kInitialising;
+    r.message = "initialising: the map is empty";
+    return r;
+  }
+
+  // ---- relocalisation ---------------------------------------------------------------------
+  if (lost_) {
+    for (const SE3& T : relocalisation_poses) {
+      velocity_ = Vec6::Zero();
+      Attempt a = track_from(*snap, *frame, T, true);
+      if (assess(a, true) == TrackingStatus::kGood) {
+        lost_ = false;
+        bad_frames_ = 0;
+        T_c_w_ = a.T_c_w;
+        r.status = TrackingStatus::kGood;
+        r.T_c_w = a.T_c_w;
+        r.attempted = a.attempted;
+        r.found = a.found;
+        r.inliers = a.inliers;
+        r.relocalised = true;
+        r.message = "relocalised";
+        return r;
+      }
+    }
+    r.status = TrackingStatus::kLost;
+    r.message = relocalisation_poses.empty() ? "lost: no relocalisation candidate" : "lost: relocalisation failed";
+    return r;
+  }
+
+  // ---- tracking ---------------------------------------------------------------------------
+  const SE3 T_pred = SE3::exp(velocity_) * T_c_w_;
+  Attempt a = track_from(*snap, *frame, T_pred, false);
+  r.attempted = a.attempted;
+  r.found = a.found;
+  r.inliers = a.inliers;
+  r.coarse_stage = a.coarse;
+  if (a.quality == TrackingStatus::kLost) {
+    ++bad_frames_;
+    if (bad_frames_ >= config_.lost_after_bad_frames) {
+      lost_ = true;
+      velocity_ = Vec6::Zero();
+      r.status = TrackingStatus::kLost;
+      r.message = "lost: tracking failed for " + std::to_string(bad_frames_) + " frames";
+      return r;
+    }
+    // A bad frame: keep the prediction as the pose (PTAM does too) but report it as dodgy only
+    // when the pose update still had support.
+    r.status = TrackingStatus::kLost;
+    r.message = "bad frame";
+    T_c_w_ = T_pred;
+    return r;
+  }
+  bad_frames_ = 0;
+  const Vec6 delta = (a.T_c_w * T_c_w_.inverse()).log();
+  velocity_ = config_.velocity_decay * (0.5 * delta + 0.5 * velocity_);
+  T_c_w_ = a.T_c_w;
+  r.status = a.quality;
+  r.T_c_w = a.T_c_w;
+
+  if (want_keyframe(*snap, *frame, a)) {
+    make_candidates(*frame);
+    map::KeyFrameProposal kp;
+    kp.features = frame;
+    kp.T_c_w = a.T_c_w;
+    kp.measurements = std::move(a.measurements);
+    if (inbox_.submit_keyframe(std::move(kp))) {
+      r.keyframe_proposed = true;
+      last_keyframe_frame_ = frame_index_;
+    }
+  }
+  return r;
+}
+
+}  // namespace aeroptam::tracking

@@ -1,0 +1,75 @@
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "aeroptam/tracking/pose_update.hpp"
+
+namespace aeroptam::tracking {
+namespace {
+
+Camera test_camera() {
+  return Camera::create(640, 480, RadTanParams{500, 500, 320, 240, -0.1, 0.02, 0.001, -0.001, 0}).value();
+}
+
+struct Scene {
+  SE3 T_true;
+  std::vector<PoseMeasurement> ms;
+};
+
+Scene make_scene(int n, double noise_px, double outlier_fraction, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> g(0.0, noise_px);
+  const Camera cam = test_camera();
+  Scene s;
+  s.T_true = SE3(SO3::exp(Vec3(0.05, -0.1, 0.02)), Vec3(0.1, -0.05, 0.2));
+  while (static_cast<int>(s.ms.size()) < n) {
+    const Vec3 p_c(1.5 * u(rng), 1.0 * u(rng), 3.0 + u(rng));
+    const auto uv = cam.project(p_c);
+    if (!uv || !cam.in_image(*uv)) continue;
+    PoseMeasurement m;
+    m.p_w = s.T_true.inverse() * p_c;
+    const int level = static_cast<int>(s.ms.size() % 4);
+    m.sigma_px = static_cast<double>(1 << level);
+    m.uv = *uv + Vec2(g(rng), g(rng)) * m.sigma_px;
+    if (u(rng) * 0.5 + 0.5 < outlier_fraction) m.uv += Vec2(40 * u(rng) + 30, 40 * u(rng) - 30);
+    s.ms.push_back(m);
+  }
+  return s;
+}
+
+double rot_err_deg(const SE3& a, const SE3& b) { return (a.so3().inverse() * b.so3()).log().norm() * 57.29577951; }
+
+TEST(PoseUpdate, RecoversPerturbedPoseExactlyWithoutNoise) {
+  const auto s = make_scene(200, 0.0, 0.0, 1);
+  const SE3 init = SE3::exp((Vec6() << 0.03, -0.02, 0.05, 0.02, -0.03, 0.01).finished()) * s.T_true;
+  const auto r = update_pose(test_camera(), init, s.ms, {});
+  EXPECT_LT((r.T_c_w.translation() - s.T_true.translation()).norm(), 1e-6);
+  EXPECT_LT(rot_err_deg(r.T_c_w, s.T_true), 1e-5);
+  EXPECT_EQ(r.inliers, 200);
+}
+
+TEST(PoseUpdate, RejectsOutliersWithTukeyWeights) {
+  const auto s = make_scene(300, 0.5, 0.25, 2);
+  const SE3 init = SE3::exp((Vec6() << 0.02, 0.02, -0.03, -0.01, 0.02, 0.015).finished()) * s.T_true;
+  const auto r = update_pose(test_camera(), init, s.ms, {});
+  EXPECT_LT((r.T_c_w.translation() - s.T_true.translation()).norm(), 5e-3);
+  EXPECT_LT(rot_err_deg(r.T_c_w, s.T_true), 0.1);
+  // Most of the 25% gross outliers get zero weight.
+  int zero = 0;
+  for (double w : r.weights) zero += w == 0.0 ? 1 : 0;
+  EXPECT_GT(zero, 50);
+  // The robust scale stays at the inlier noise (normalised units, floor 1), not the outliers'.
+  EXPECT_LE(r.sigma2, 2.0);
+}
+
+TEST(PoseUpdate, TooFewMeasurementsLeavePoseUnchanged) {
+  auto s = make_scene(3, 0.0, 0.0, 3);
+  const SE3 init;
+  const auto r = update_pose(test_camera(), init, s.ms, {});
+  EXPECT_EQ(r.inliers, 0);
+  EXPECT_LT((r.T_c_w.matrix() - init.matrix()).norm(), 1e-15);
+}
+
+}  // namespace
+}  // namespace aeroptam::tracking

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# The main job on the embedded default: render the simulated dim meeting-room flight that
+# approaches the chairs (once, into a cache folder), then run the system on it and report.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${AEROPTAM_BIN:-build/release/bin/aeroptam}
+cache=.cache/sim/meeting-room_dim_approach-chairs
+out=out/demo
+
+if [[ ! -f "$cache/frames.txt" ]]; then
+  echo "demo: rendering the default simulated flight into $cache"
+  rm -rf "$cache.tmp"
+  "$bin" simulate --out "$cache.tmp"
+  mv "$cache.tmp" "$cache"
+fi
+mkdir -p "$out"
+if "$bin" run --help >/dev/null 2>&1; then
+  "$bin" run "$cache" --out "$out"
+  "$bin" eval "$out/trajectory.txt" "$cache/groundtruth.txt" --plot "$out/trajectory_top.svg"
+  echo "demo: outputs in $out"
+  [[ -f "$out/report.html" ]] && echo "demo: report $out/report.html"
+else
+  "$bin" info "$cache"
+  echo "demo: the SLAM core ('aeroptam run') is not built yet: only the simulated sequence was produced ($cache)."
+fi

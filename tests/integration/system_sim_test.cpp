@@ -1,0 +1,154 @@
+// End-to-end runs of the PTAM core on short simulated flights with exact ground truth.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "aeroptam/eval/trajectory_eval.hpp"
+#include "aeroptam/io/frame_source.hpp"
+#include "aeroptam/sim/sequence.hpp"
+#include "aeroptam/system/system.hpp"
+#include "aeroptam/testing/data.hpp"
+
+namespace aeroptam {
+namespace {
+
+struct RunResult {
+  std::vector<io::StampedPose> poses;
+  int frames = 0;
+  int first_tracked = -1;
+  std::string trajectory_text;  // exact text, for determinism checks
+};
+
+// Renders `flight` of the meeting room (normal light) once per test binary into a cache folder.
+std::filesystem::path simulated(const std::string& flight, int max_frames, const std::vector<std::pair<double, double>>& blackouts = {}) {
+  std::string name = "aeroptam_systest_" + flight + "_" + std::to_string(max_frames);
+  for (const auto& b : blackouts) name += "_b" + std::to_string(static_cast<int>(b.first * 10));
+  const auto dir = std::filesystem::temp_directory_path() / name;
+  if (std::filesystem::exists(dir / "frames.txt")) return dir;
+  auto scene = sim::load_builtin_scene("meeting-room");
+  EXPECT_TRUE(scene.ok());
+  auto fl = sim::make_flight(flight, *scene, 1);
+  EXPECT_TRUE(fl.ok()) << (fl.ok() ? "" : fl.error().message);
+  auto cam = sim::default_camera("radtan");
+  EXPECT_TRUE(cam.ok());
+  sim::SequenceOptions opt;
+  opt.light = sim::LightMode::kNormal;
+  opt.max_frames = max_frames;
+  opt.blackouts = blackouts;
+  const auto tmp = dir.string() + ".tmp";
+  std::filesystem::remove_all(tmp);
+  auto summary = sim::write_sequence(*scene, *fl, *cam, opt, tmp);
+  EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message);
+  std::filesystem::rename(tmp, dir);
+  return dir;
+}
+
+RunResult run_system(const std::filesystem::path& seq, const system::SystemConfig& cfg) {
+  RunResult out;
+  auto input = io::open_input(seq.string(), std::nullopt);
+  EXPECT_TRUE(input.ok()) << (input.ok() ? "" : input.error().message);
+  auto sys = system::System::create(input->calibration->camera, cfg);
+  EXPECT_TRUE(sys.ok());
+  std::ostringstream text;
+  while (true) {
+    auto f = input->source->next();
+    EXPECT_TRUE(f.ok());
+    if (!f.ok() || !f->has_value()) break;
+    const auto r = (*sys)->process((*f)->grey, (*f)->t_s);
+    if (r.T_c_w) {
+      const SE3 T_w_c = r.T_c_w->inverse();
+      out.poses.push_back({(*f)->t_s, T_w_c});
+      if (out.first_tracked < 0) out.first_tracked = out.frames;
+      const auto& q = T_w_c.so3().quaternion();
+      text.precision(17);
+      text << (*f)->t_s << ' ' << T_w_c.translation().transpose() << ' ' << q.coeffs().transpose() << '\n';
+    }
+    ++out.frames;
+  }
+  (*sys)->finish();
+  out.trajectory_text = text.str();
+  return out;
+}
+
+std::vector<io::StampedPose> ground_truth(const std::filesystem::path& seq) {
+  auto gt = io::load_tum_trajectory(seq / "groundtruth.txt");
+  EXPECT_TRUE(gt.ok());
+  return gt.ok() ? *gt : std::vector<io::StampedPose>{};
+}
+
+system::SystemConfig deterministic_config() {
+  system::SystemConfig cfg;
+  cfg.deterministic = true;
+  return cfg;
+}
+
+TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
+  const auto seq = simulated("survey", 240);
+  const auto r = run_system(seq, deterministic_config());
+  ASSERT_EQ(r.frames, 240);
+  // Initialised within the first 2 s (60 frames at 30 Hz), with no key press.
+  ASSERT_GE(r.first_tracked, 0);
+  EXPECT_LT(r.first_tracked, 60);
+  // Tracked after that.
+  const int after = r.frames - r.first_tracked;
+  EXPECT_GE(static_cast<double>(r.poses.size()), 0.98 * after);
+  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
+  ASSERT_TRUE(err.ok()) << err.error().message;
+  // Sim3-aligned ATE against exact ground truth, relative to the path flown. Measured: 2.1% of
+  // the path over these 8 s (the target, 0.5%, is not reached yet: see README).
+  EXPECT_LT(err->ate.rmse, 0.03 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+}
+
+TEST(SystemSim, DeterministicModeGivesIdenticalTrajectories) {
+  const auto seq = simulated("survey", 120);
+  const auto a = run_system(seq, deterministic_config());
+  const auto b = run_system(seq, deterministic_config());
+  ASSERT_FALSE(a.poses.empty());
+  EXPECT_EQ(a.trajectory_text, b.trajectory_text);
+}
+
+TEST(SystemSim, TwoSystemsInOneProcessAreIndependent) {
+  const auto seq = simulated("survey", 120);
+  auto input1 = io::open_input(seq.string(), std::nullopt);
+  auto input2 = io::open_input(seq.string(), std::nullopt);
+  ASSERT_TRUE(input1.ok() && input2.ok());
+  auto s1 = system::System::create(input1->calibration->camera, deterministic_config());
+  auto s2 = system::System::create(input2->calibration->camera, deterministic_config());
+  ASSERT_TRUE(s1.ok() && s2.ok());
+  int same = 0, tracked = 0;
+  // Interleave the two systems frame by frame; each must behave as if alone.
+  while (true) {
+    auto f1 = input1->source->next();
+    auto f2 = input2->source->next();
+    ASSERT_TRUE(f1.ok() && f2.ok());
+    if (!f1->has_value() || !f2->has_value()) break;
+    const auto r1 = (*s1)->process((*f1)->grey, (*f1)->t_s);
+    const auto r2 = (*s2)->process((*f2)->grey, (*f2)->t_s);
+    if (r1.T_c_w && r2.T_c_w) {
+      ++tracked;
+      same += (r1.T_c_w->matrix() - r2.T_c_w->matrix()).norm() == 0.0 ? 1 : 0;
+    }
+  }
+  EXPECT_GT(tracked, 50);
+  EXPECT_EQ(same, tracked);
+  const auto alone = run_system(seq, deterministic_config());
+  EXPECT_EQ(static_cast<int>(alone.poses.size()), tracked);
+}
+
+TEST(SystemSim, ThreadedMappingTracksTheSameFlight) {
+  const auto seq = simulated("survey", 240);
+  system::SystemConfig cfg;
+  cfg.deterministic = false;
+  const auto r = run_system(seq, cfg);
+  ASSERT_GE(r.first_tracked, 0);
+  EXPECT_LT(r.first_tracked, 60);
+  EXPECT_GE(static_cast<double>(r.poses.size()), 0.9 * (r.frames - r.first_tracked));
+  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
+  ASSERT_TRUE(err.ok()) << err.error().message;
+  EXPECT_LT(err->ate.rmse, 0.04 * err->gt_path_length);
+}
+
+}  // namespace
+}  // namespace aeroptam
