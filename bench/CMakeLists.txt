@@ -1,7 +1,7 @@
 # Google Benchmark micro-benchmarks: every bench/<name>_bench.cpp becomes its own executable
 # aeroptam_<name>_bench, linked with Google Benchmark and every aeroptam module that exists.
 # Add a benchmark by dropping a *_bench.cpp file here; nothing else to edit.
-set(AEROPTAM_BENCH_MODULES core image geometry fast map tracking mapping relocalisation system io eval sim)
+set(AEROPTAM_BENCH_MODULES core image geometry fast map tracking mapping relocalisation perception lee system io eval sim)
 set(_bench_libs)
 foreach(m ${AEROPTAM_BENCH_MODULES})
   if(TARGET aeroptam_${m})

@@ -36,7 +36,7 @@ function(aeroptam_module name)
         ${M_TEST_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
       gtest_discover_tests(${target}_tests
         DISCOVERY_TIMEOUT 60
-        PROPERTIES LABELS "unit\\;${name}" ENVIRONMENT "AEROPTAM_DATA_DIR=${AEROPTAM_DATA_DIR}")
+        PROPERTIES LABELS "unit" ENVIRONMENT "AEROPTAM_DATA_DIR=${AEROPTAM_DATA_DIR}")
     endif()
   endif()
 endfunction()

@@ -11,8 +11,13 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-features2d-dev libopencv-calib3d-dev
   libopencv-imgcodecs-dev libopencv-videoio-dev libopencv-video-dev libopencv-flann-dev
 )
+# Node.js and npm run the MAVLink decode test (node-mavlink) and the ground-station page tests;
+# a machine that already has a node (Debian's or NodeSource's package) keeps it.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 if [[ "${1:-}" == "--browser" ]]; then
-  packages+=(chromium nodejs npm)
+  packages+=(chromium)
 fi
 
 missing=()

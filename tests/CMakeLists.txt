@@ -11,7 +11,7 @@ function(aeroptam_test name)
   gtest_discover_tests(${name}
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${T_LABELS}"
-               ENVIRONMENT "AEROPTAM_DATA_DIR=${AEROPTAM_DATA_DIR}\\;AEROPTAM_BIN=$<TARGET_FILE:aeroptam>"
+               ENVIRONMENT "AEROPTAM_DATA_DIR=${AEROPTAM_DATA_DIR}"
                SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 

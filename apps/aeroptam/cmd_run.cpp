@@ -14,6 +14,7 @@
 
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/io/sinks.hpp"
+#include "aeroptam/perception/json.hpp"
 #include "aeroptam/system/config_yaml.hpp"
 #include "aeroptam/system/system.hpp"
 #include "commands.hpp"
@@ -116,6 +117,25 @@ int run(const RunArgs& a) {
   }
   auto frames_csv = io::CsvWriter::open(out / "frames.csv", cols);
   if (!frames_csv) return fail(frames_csv.error().message);
+  std::string error;
+  auto obstacles_jsonl = io::JsonlWriter::open(out / "obstacles.jsonl");
+  if (!obstacles_jsonl) return fail(obstacles_jsonl.error().message);
+  auto warnings_jsonl = io::JsonlWriter::open(out / "warnings.jsonl");
+  if (!warnings_jsonl) return fail(warnings_jsonl.error().message);
+  int warnings_started = 0;
+  auto write_warning = [&](const perception::WarningEvent& ev) {
+    if (auto st = (*warnings_jsonl)->write(perception::warning_line(ev)); !st) error = st.error().message;
+    if (ev.kind == perception::WarningEvent::Kind::kStart) {
+      ++warnings_started;
+      if (!a.quiet) {
+        // Highlighted on a terminal: the operator must not miss it.
+        const char* on = isatty(STDERR_FILENO) ? "\033[1;97;41m" : "";
+        const char* off = isatty(STDERR_FILENO) ? "\033[0m" : "";
+        std::fprintf(stderr, "\n%sWARNING obstacle %d at %.2f map units, TTC %.1f s (t = %.2f s)%s\n", on,
+                     ev.obstacle_id, ev.distance, ev.ttc, ev.t, off);
+      }
+    }
+  };
 
   const bool tty = !a.quiet && isatty(STDERR_FILENO) != 0;
   const auto wall0 = std::chrono::steady_clock::now();
@@ -123,7 +143,6 @@ int run(const RunArgs& a) {
   long frames = 0, tracked = 0;
   long init_frame = -1;
   std::string last_message;
-  std::string error;
   const auto total = (*opened).source->size_hint();
   auto& source = *opened->source;
   while (a.max_frames <= 0 || frames < a.max_frames) {
@@ -148,6 +167,13 @@ int run(const RunArgs& a) {
       }
     }
     if (!r.message.empty()) last_message = r.message;
+    if (const auto& pf = (*sys)->last_perception()) {
+      if (auto st = (*obstacles_jsonl)->write(perception::obstacles_line(*pf)); !st) {
+        error = st.error().message;
+        break;
+      }
+      for (const auto& ev : pf->events) write_warning(ev);
+    }
     const auto snap = (*sys)->map_snapshot();
     std::vector<io::CsvValue> row = {static_cast<int64_t>(frame.index), frame.t_s, std::string(tracking::to_string(r.status)), ms,
                                      static_cast<int64_t>(r.inliers), static_cast<int64_t>(snap->keyframes.size()),
@@ -172,7 +198,7 @@ int run(const RunArgs& a) {
     }
   }
   if (tty) std::fprintf(stderr, "\n");
-  (*sys)->finish();
+  for (const auto& ev : (*sys)->finish()) write_warning(ev);
   const auto snap = (*sys)->map_snapshot();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (auto st = write_map(out / "map.ply", *snap); !st && error.empty()) error = st.error().message;
@@ -189,6 +215,7 @@ int run(const RunArgs& a) {
       {"keyframes", snap->keyframes.size()},
       {"map_points", snap->points.size()},
       {"relocalisations", (*sys)->relocalisations()},
+      {"warnings", warnings_started},
       {"tracking_ms", {{"median", percentile(tracking_ms, 0.5)}, {"p95", percentile(tracking_ms, 0.95)},
                        {"max", tracking_ms.empty() ? 0.0 : *std::max_element(tracking_ms.begin(), tracking_ms.end())}}},
       {"wall_s", wall},
@@ -206,6 +233,7 @@ int run(const RunArgs& a) {
     std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {}  keyframes {}  points {}  relocalisations {}\n",
                              frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame,
                              snap->keyframes.size(), snap->points.size(), (*sys)->relocalisations())
+              << fmt::format("obstacle warnings: {} (warnings.jsonl)\n", warnings_started)
               << fmt::format("tracking ms: median {:.2f}  p95 {:.2f}   wall {:.1f} s\n", percentile(tracking_ms, 0.5),
                              percentile(tracking_ms, 0.95), wall)
               << "outputs in " << out.string() << "\n";

@@ -163,6 +163,7 @@ void visit_fields(V& v, relocalisation::RelocaliserConfig& c) {
 template <class V>
 void visit_fields(V& v, SystemConfig& c) {
   v("deterministic", c.deterministic);
+  v("perception_enabled", c.perception_enabled);
   v.section("tracker", [&](auto& sub) { visit_fields(sub, c.tracker); });
   v.section("mapper", [&](auto& sub) { visit_fields(sub, c.mapper); });
   v.section("relocaliser", [&](auto& sub) { visit_fields(sub, c.relocaliser); });

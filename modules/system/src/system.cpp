@@ -5,6 +5,7 @@ namespace aeroptam::system {
 Status SystemConfig::validate() const {
   if (auto s = tracker.validate(); !s) return s;
   if (auto s = mapper.validate(); !s) return s;
+  if (auto s = perception.validate(); !s) return s;
   return relocaliser.validate();
 }
 
@@ -19,6 +20,7 @@ System::System(const Camera& camera, const SystemConfig& config)
   mapper_ = std::make_unique<mapping::Mapper>(*map_, config_.mapper, config_.deterministic);
   relocaliser_ = std::make_unique<relocalisation::Relocaliser>(camera_, config_.relocaliser);
   tracker_ = std::make_unique<tracking::Tracker>(camera_, config_.tracker, *map_, *mapper_);
+  if (config_.perception_enabled) perception_ = std::make_unique<perception::Perception>(config_.perception);
 }
 
 System::~System() {
@@ -35,10 +37,41 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
   }
   auto result = tracker_->track(features, candidates);
   if (result.relocalised) ++relocalisations_;
-  for (auto* o : observers_) o->on_frame(result, *features);
+  last_t_ = t;
+  last_index_ = result.index;
+  last_perception_.reset();
+  if (perception_ && result.T_c_w) {
+    const auto snap = map_->snapshot();
+    std::vector<Vec3> pts;
+    std::vector<std::uint64_t> ids;
+    pts.reserve(snap->points.size());
+    ids.reserve(snap->points.size());
+    for (const auto& p : snap->points) {
+      pts.push_back(p.p_w);
+      ids.push_back(static_cast<std::uint64_t>(p.id));
+    }
+    perception::PerceptionInput in;
+    in.t = t;
+    in.frame_index = result.index;
+    in.T_w_c = result.T_c_w->inverse();
+    in.points_w = pts;
+    in.point_ids = ids;
+    in.map_version = snap->version;
+    last_perception_ = perception_->process(in);
+  }
+  for (auto* o : observers_) {
+    o->on_frame(result, *features);
+    if (last_perception_) o->on_perception(*last_perception_);
+  }
   return result;
 }
 
-void System::finish() { mapper_->finish(); }
+std::vector<perception::WarningEvent> System::finish() {
+  if (finished_) return {};
+  finished_ = true;
+  mapper_->finish();
+  if (!perception_) return {};
+  return perception_->finish(last_t_, last_index_);
+}
 
 }  // namespace aeroptam::system

@@ -13,6 +13,7 @@
 #include "aeroptam/core/result.hpp"
 #include "aeroptam/map/map.hpp"
 #include "aeroptam/mapping/mapper.hpp"
+#include "aeroptam/perception/perception.hpp"
 #include "aeroptam/relocalisation/relocaliser.hpp"
 #include "aeroptam/tracking/tracker.hpp"
 
@@ -22,6 +23,10 @@ struct SystemConfig {
   tracking::TrackerConfig tracker;
   mapping::MapperConfig mapper;
   relocalisation::RelocaliserConfig relocaliser;
+  /// Obstacle perception and warnings (000_c343fcac66caaa4b.txt III.B), run after tracking on
+  /// every tracked frame.
+  perception::PerceptionConfig perception;
+  bool perception_enabled = true;
   /// Mapping inline on the caller's thread, in order: bit-identical results run to run.
   bool deterministic = false;
   Status validate() const;
@@ -32,6 +37,8 @@ class SystemObserver {
  public:
   virtual ~SystemObserver() = default;
   virtual void on_frame(const tracking::FrameResult& result, const map::FrameFeatures& features) = 0;
+  /// Obstacles and warning events of a tracked frame (perception enabled).
+  virtual void on_perception(const perception::PerceptionFrame& /*frame*/) {}
 };
 
 class System {
@@ -42,8 +49,11 @@ class System {
 
   /// Tracks one 8-bit grey frame (the camera's size) with timestamp t (s).
   tracking::FrameResult process(const cv::Mat& grey, double t);
-  /// End of stream: lets the mapper finish (final bundle adjustment). Idempotent.
-  void finish();
+  /// End of stream: lets the mapper finish (final bundle adjustment) and ends active warnings
+  /// (returned, reason "finish"). Idempotent.
+  std::vector<perception::WarningEvent> finish();
+  /// Perception of the last processed frame (nullopt when it was not tracked or perception is off).
+  const std::optional<perception::PerceptionFrame>& last_perception() const { return last_perception_; }
 
   std::shared_ptr<const map::MapSnapshot> map_snapshot() const { return map_->snapshot(); }
   mapping::MapperStats mapper_stats() const { return mapper_->stats(); }
@@ -60,8 +70,13 @@ class System {
   std::unique_ptr<mapping::Mapper> mapper_;
   std::unique_ptr<relocalisation::Relocaliser> relocaliser_;
   std::unique_ptr<tracking::Tracker> tracker_;
+  std::unique_ptr<perception::Perception> perception_;
+  std::optional<perception::PerceptionFrame> last_perception_;
   std::vector<SystemObserver*> observers_;
   int relocalisations_ = 0;
+  bool finished_ = false;
+  double last_t_ = 0;
+  std::int64_t last_index_ = -1;
 };
 
 }  // namespace aeroptam::system

@@ -1,0 +1,112 @@
+#pragma once
+// WarningEngine: the paper's warning rule with hysteresis, per obstacle id.
+//
+// Responsible for: deciding, frame by frame, when a warning for an obstacle starts and ends, and
+// describing each start and end event. Not responsible for: showing it (UI), sending it (MAVLink),
+// writing it (the system writes warnings.jsonl through an io sink).
+//
+// The rule. The paper warns when relative_dis < warning_thresh with warning_thresh = 3 x the
+// drone's average horizontal speed v. Distance and speed share the map's scale, so this is a
+// 3-second time-to-collision rule that needs no metric scale (motion.hpp). With
+// f = warning_factor_s (3 s) and h = hysteresis_s (0.5 s):
+//   start: d < f * v                       on start_frames consecutive frames (default 1: at once)
+//   end:   d > (f + h) * v                 on clear_frames consecutive frames (default 3), where a
+//          frame in which the obstacle is missing, or (corridor mode) outside the corridor, or
+//          (require_closing) not closing, also counts as clear.
+// Between f * v and (f + h) * v a warning keeps its state, so a distance or speed that wobbles
+// around the threshold does not flicker; clear_frames rejects single-frame dropouts. With v = 0
+// (hovering) the threshold is 0: nothing starts, and a running warning ends after clear_frames,
+// as the TTC reading of the rule says (no motion, no collision).
+// d is the distance to the cluster centre (the paper's relative_dis) or, with
+// DistanceMode::kNearest, to the cluster's nearest point (closer to the truth for big objects).
+// Corridor mode counts only obstacles whose horizontal bearing is within corridor_half_angle_deg
+// of the horizontal velocity (Obstacle::in_corridor, filled by Perception).
+//
+// Lead time: the TTC predicted when the warning starts (distance / closing speed at that frame);
+// the evaluation measures the true lead time against ground truth.
+//
+// Thread: one caller.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "aeroptam/core/result.hpp"
+#include "aeroptam/perception/types.hpp"
+
+namespace aeroptam::perception {
+
+enum class DistanceMode {
+  kCentre,   ///< distance to the cluster centre (the paper's relative_dis)
+  kNearest,  ///< distance to the cluster's nearest point
+};
+
+struct WarningConfig {
+  /// warning_thresh = warning_factor_s x average horizontal speed (the paper: 3).
+  double warning_factor_s = 3.0;
+  /// End threshold = (warning_factor_s + hysteresis_s) x speed.
+  double hysteresis_s = 0.5;
+  int start_frames = 1;
+  int clear_frames = 3;
+  DistanceMode distance = DistanceMode::kCentre;
+  bool corridor = false;
+  double corridor_half_angle_deg = 30.0;
+  /// Warn only while the drone closes in on the obstacle (closing speed > 0). Off by default:
+  /// the paper's rule ignores the direction of motion (corridor mode is the usual remedy).
+  bool require_closing = false;
+  Status validate() const;
+};
+
+/// Distance the rule uses for an obstacle (centre or nearest point, map units).
+double rule_distance(const Obstacle& o, DistanceMode mode);
+
+struct WarningEvent {
+  enum class Kind { kStart, kEnd };
+  Kind kind = Kind::kStart;
+  int obstacle_id = -1;
+  double t = 0.0;  ///< time of this event (start or end), s
+  int64_t frame = -1;
+  double t_start = 0.0;  ///< when the warning started (= t for start events)
+  int64_t frame_start = -1;
+  // Values at this event's frame (at the last frame seen for a "lost" end).
+  double distance = 0.0;             ///< the rule's distance, map units
+  double distance_centre = 0.0;      ///< map units
+  double distance_nearest = 0.0;     ///< map units
+  double ttc = 0.0;                  ///< s; +inf when not closing
+  double speed = 0.0;                ///< average horizontal speed, map units/s
+  double warning_thresh = 0.0;       ///< warning_factor_s x speed, map units
+  double lead_time = 0.0;            ///< predicted TTC at the start, s (+inf when not closing)
+  double min_distance = 0.0;         ///< smallest rule distance during the warning (end events)
+  std::string reason;                ///< end: "clear", "lost", "finish"; start: "threshold"
+  double metres_per_map_unit = 0.0;  ///< 0 when unknown
+};
+
+class WarningEngine {
+ public:
+  explicit WarningEngine(WarningConfig config = {});
+  /// One frame: obstacles carry ids, distances, ttc, in_corridor and closing_speed. Sets
+  /// Obstacle::warning and returns this frame's start/end events (ends first, by id).
+  /// speed: average horizontal speed, map units/s. metres_per_map_unit: 0 when unknown.
+  std::vector<WarningEvent> update(double t, int64_t frame, double speed, std::vector<Obstacle>& obstacles,
+                                   double metres_per_map_unit = 0.0);
+  /// Ends every active warning (reason "finish"), e.g. at the end of a run.
+  std::vector<WarningEvent> finish(double t, int64_t frame);
+  void reset();
+  /// Ids with an active warning, ascending.
+  std::vector<int> active_ids() const;
+  const WarningConfig& config() const { return config_; }
+
+ private:
+  struct State {
+    bool active = false;
+    int start_count = 0;
+    int clear_count = 0;
+    WarningEvent start;  // the start event of the active warning
+    WarningEvent last;   // values at the last frame the obstacle was seen
+    double min_distance = 0.0;
+  };
+  WarningConfig config_;
+  std::map<int, State> states_;
+};
+
+}  // namespace aeroptam::perception

@@ -1,0 +1,227 @@
+// The warning rule on scripted scenes (approach, retreat, pass-by, stop), through the whole
+// pipeline, and the hysteresis details on the engine alone.
+#include "aeroptam/perception/warning.hpp"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+#include "aeroptam/perception/perception.hpp"
+#include "scenes.hpp"
+
+namespace aeroptam::perception {
+namespace {
+
+using testing_scenes::box_points;
+using testing_scenes::camera_looking_along_x;
+
+constexpr double kFps = 30.0;
+
+struct Flight {
+  std::vector<PerceptionFrame> frames;
+  std::vector<WarningEvent> events;
+  std::vector<Vec3> camera;
+};
+
+// One box of points at `centre`; the camera (looking along +x, z up) follows position(t).
+Flight fly(PerceptionConfig cfg, const Vec3& centre, int frames, const std::function<Vec3(double)>& position,
+           std::vector<Vec3>* points_out = nullptr) {
+  std::vector<Vec3> pts;
+  box_points(centre, Vec3(0.3, 0.3, 0.4), 200, 1, pts);
+  if (points_out) *points_out = pts;
+  cfg.detector.kmeans.k_choice = KChoice::kFixed;  // one cluster = the box
+  cfg.detector.kmeans.k_fixed = 1;
+  Perception perception(cfg);
+  Flight run;
+  for (int i = 0; i < frames; ++i) {
+    PerceptionInput in;
+    in.t = i / kFps;
+    in.frame_index = i;
+    in.points_w = pts;
+    in.T_w_c = camera_looking_along_x(position(in.t));
+    run.camera.push_back(position(in.t));
+    run.frames.push_back(perception.process(in));
+    for (const auto& e : run.frames.back().events) run.events.push_back(e);
+  }
+  return run;
+}
+
+Vec3 mean(const std::vector<Vec3>& pts) {
+  Vec3 s = Vec3::Zero();
+  for (const auto& p : pts) s += p;
+  return s / static_cast<double>(pts.size());
+}
+
+TEST(WarningScene, ApproachStartsExactlyWhenDistanceDropsBelowThreeTimesSpeed) {
+  const Vec3 box(10, 0, 1);
+  std::vector<Vec3> pts;
+  const double v = 1.0;
+  const Flight run = fly(
+      {}, box, 300, [&](double t) { return Vec3(v * t, 0, 1); }, &pts);
+  const Vec3 c = mean(pts);
+  // The expected frame from the rule itself: first frame (with a speed) where d < 3 v.
+  int expected = -1;
+  for (int i = 1; i < 300 && expected < 0; ++i)
+    if ((c - run.camera[static_cast<size_t>(i)]).norm() < 3.0 * v) expected = i;
+  ASSERT_GT(expected, 0);
+  ASSERT_FALSE(run.events.empty());
+  const WarningEvent& start = run.events.front();
+  EXPECT_EQ(start.kind, WarningEvent::Kind::kStart);
+  EXPECT_EQ(start.frame, expected);
+  EXPECT_NEAR(start.speed, v, 1e-9);
+  EXPECT_NEAR(start.warning_thresh, 3.0, 1e-9);
+  EXPECT_LT(start.distance_centre, 3.0);
+  EXPECT_GT(start.distance_centre, 3.0 - v / kFps - 1e-9);
+  EXPECT_LT(start.distance_nearest, start.distance_centre);
+  // Head-on: the predicted TTC (lead time) is about 3 s.
+  EXPECT_NEAR(start.lead_time, start.distance_centre, 1e-3);
+  EXPECT_GT(start.lead_time, 2.9);
+  // Frames before: no warning; at and after: active while approaching.
+  for (int i = 0; i < expected; ++i) EXPECT_TRUE(run.frames[static_cast<size_t>(i)].active_warnings.empty()) << i;
+  EXPECT_EQ(run.frames[static_cast<size_t>(expected)].active_warnings.size(), 1u);
+  EXPECT_TRUE(run.frames[static_cast<size_t>(expected)].obstacles[0].warning);
+}
+
+TEST(WarningScene, RetreatEndsPerTheHysteresisRule) {
+  const Vec3 box(10, 0, 1);
+  std::vector<Vec3> pts;
+  const double v = 1.0;
+  const Flight run = fly(
+      {}, box, 150, [&](double t) { return Vec3(8.5 - v * t, 0, 1); }, &pts);
+  const Vec3 c = mean(pts);
+  // Frame 0 has no speed; frame 1 (d ~ 1.5 < 3) starts: the paper's rule ignores the direction.
+  ASSERT_EQ(run.events.size(), 2u);
+  EXPECT_EQ(run.events[0].kind, WarningEvent::Kind::kStart);
+  EXPECT_EQ(run.events[0].frame, 1);
+  EXPECT_TRUE(std::isinf(run.events[0].lead_time));  // not closing
+  // End: d > (3 + 0.5) v on clear_frames = 3 consecutive frames.
+  int first_clear = -1;
+  for (int i = 1; i < 150 && first_clear < 0; ++i)
+    if ((c - run.camera[static_cast<size_t>(i)]).norm() > 3.5 * v) first_clear = i;
+  ASSERT_GT(first_clear, 0);
+  EXPECT_EQ(run.events[1].kind, WarningEvent::Kind::kEnd);
+  EXPECT_EQ(run.events[1].frame, first_clear + 2);
+  EXPECT_EQ(run.events[1].reason, "clear");
+  EXPECT_EQ(run.events[1].frame_start, 1);
+  EXPECT_NEAR(run.events[1].t_start, 1.0 / kFps, 1e-12);
+  EXPECT_NEAR(run.events[1].min_distance, (c - run.camera[1]).norm(), 1e-9);
+
+  // With require_closing, moving away never warns.
+  PerceptionConfig closing;
+  closing.warning.require_closing = true;
+  EXPECT_TRUE(fly(closing, box, 150, [&](double t) { return Vec3(8.5 - v * t, 0, 1); }).events.empty());
+}
+
+TEST(WarningScene, PassByWarnsOnlyWithoutCorridor) {
+  const Vec3 box(10, 0, 1);
+  const double v = 1.0;
+  auto path = [&](double t) { return Vec3(v * t, 2.0, 1); };  // passes 2 units to the side
+  const Flight plain = fly({}, box, 600, path);
+  ASSERT_GE(plain.events.size(), 2u);  // the paper's rule warns (d < 3 v near the pass)
+  EXPECT_EQ(plain.events[0].kind, WarningEvent::Kind::kStart);
+  EXPECT_EQ(plain.events[1].kind, WarningEvent::Kind::kEnd);
+  // Corridor of +-30 degrees: at d = 3 the box is asin(2/3) = 42 degrees off the path, and the
+  // angle only grows as the drone passes.
+  PerceptionConfig corridor;
+  corridor.warning.corridor = true;
+  const Flight c = fly(corridor, box, 600, path);
+  EXPECT_TRUE(c.events.empty());
+  for (const auto& f : c.frames)
+    for (const auto& o : f.obstacles) EXPECT_FALSE(o.in_corridor && o.distance_centre < 3.0);
+  // Head-on with the corridor on: same start as without.
+  const Flight head = fly(corridor, box, 300, [&](double t) { return Vec3(v * t, 0, 1); });
+  const Flight head_plain = fly({}, box, 300, [&](double t) { return Vec3(v * t, 0, 1); });
+  ASSERT_FALSE(head.events.empty());
+  EXPECT_EQ(head.events[0].frame, head_plain.events[0].frame);
+}
+
+TEST(WarningScene, NearestPointModeStartsEarlierForABigObstacle) {
+  const Vec3 box(10, 0, 1);
+  PerceptionConfig nearest;
+  nearest.warning.distance = DistanceMode::kNearest;
+  auto path = [](double t) { return Vec3(t, 0, 1); };
+  const Flight a = fly({}, box, 300, path);
+  const Flight b = fly(nearest, box, 300, path);
+  ASSERT_FALSE(a.events.empty());
+  ASSERT_FALSE(b.events.empty());
+  EXPECT_LT(b.events[0].frame, a.events[0].frame);
+  EXPECT_LT(b.events[0].distance, 3.0);
+  EXPECT_NEAR(b.events[0].distance, b.events[0].distance_nearest, 1e-12);
+}
+
+TEST(WarningScene, StoppingEndsTheWarningAndNothingFlickers) {
+  const Vec3 box(10, 0, 1);
+  // Approach at 1 unit/s for 8 s, then hover 2 units from the box for 3 s.
+  const Flight run = fly({}, box, 330, [](double t) { return Vec3(std::min(t, 8.0), 0, 1); });
+  ASSERT_EQ(run.events.size(), 2u);
+  EXPECT_EQ(run.events[0].kind, WarningEvent::Kind::kStart);
+  EXPECT_EQ(run.events[1].kind, WarningEvent::Kind::kEnd);
+  EXPECT_EQ(run.events[1].reason, "clear");
+  // It ends while hovering, within the 1 s speed window after the stop.
+  EXPECT_GT(run.events[1].t, 8.0);
+  EXPECT_LT(run.events[1].t, 9.0);
+}
+
+// ---- engine-level hysteresis ------------------------------------------------------------------
+Obstacle at(int id, double d) {
+  Obstacle o;
+  o.id = id;
+  o.distance_centre = d;
+  o.distance_nearest = d - 0.2;
+  o.closing_speed = 1.0;
+  o.ttc = d;
+  o.in_corridor = true;
+  return o;
+}
+
+TEST(WarningEngine, NoFlickerBetweenThresholds) {
+  WarningEngine e;  // f = 3, h = 0.5, clear_frames = 3
+  const std::vector<double> d = {3.2, 2.95, 3.05, 2.9, 3.3, 3.49, 3.6, 3.4, 3.6, 3.7, 3.8, 2.9};
+  std::vector<std::pair<int, WarningEvent::Kind>> got;
+  for (size_t i = 0; i < d.size(); ++i) {
+    std::vector<Obstacle> obs = {at(7, d[i])};
+    for (const auto& ev : e.update(0.1 * static_cast<double>(i), static_cast<int64_t>(i), 1.0, obs))
+      got.emplace_back(static_cast<int>(ev.frame), ev.kind);
+  }
+  // Start at frame 1; 3.6 at frame 6 is interrupted by 3.4; frames 8, 9, 10 are clear: end at 10;
+  // frame 11 starts again.
+  const std::vector<std::pair<int, WarningEvent::Kind>> want = {
+      {1, WarningEvent::Kind::kStart}, {10, WarningEvent::Kind::kEnd}, {11, WarningEvent::Kind::kStart}};
+  EXPECT_EQ(got, want);
+}
+
+TEST(WarningEngine, LostObstacleEndsAfterClearFramesAndStartFramesDelay) {
+  WarningConfig c;
+  c.start_frames = 2;
+  WarningEngine e(c);
+  std::vector<Obstacle> obs = {at(1, 2.0)};
+  EXPECT_TRUE(e.update(0.0, 0, 1.0, obs).empty());  // 1 of 2 frames
+  auto ev = e.update(0.1, 1, 1.0, obs);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, WarningEvent::Kind::kStart);
+  std::vector<Obstacle> none;
+  EXPECT_TRUE(e.update(0.2, 2, 1.0, none).empty());
+  EXPECT_TRUE(e.update(0.3, 3, 1.0, none).empty());
+  ev = e.update(0.4, 4, 1.0, none);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, WarningEvent::Kind::kEnd);
+  EXPECT_EQ(ev[0].reason, "lost");
+  EXPECT_EQ(ev[0].frame, 4);
+  EXPECT_EQ(ev[0].frame_start, 1);
+  EXPECT_DOUBLE_EQ(ev[0].distance, 2.0);  // last seen values
+  EXPECT_TRUE(e.active_ids().empty());
+  // Zero speed: nothing starts however close.
+  std::vector<Obstacle> close = {at(2, 0.1)};
+  EXPECT_TRUE(e.update(0.5, 5, 0.0, close).empty());
+  EXPECT_TRUE(e.update(0.6, 6, 0.0, close).empty());
+  // finish() ends what is active.
+  e.update(0.7, 7, 1.0, close);
+  e.update(0.8, 8, 1.0, close);
+  ASSERT_EQ(e.active_ids(), std::vector<int>{2});
+  ev = e.finish(1.0, 10);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].reason, "finish");
+}
+
+}  // namespace
+}  // namespace aeroptam::perception
