@@ -10,6 +10,7 @@
 #include "aeroptam/sim/sequence.hpp"
 #include "aeroptam/system/system.hpp"
 #include "aeroptam/testing/data.hpp"
+#include "aeroptam/tracking/tracker.hpp"
 
 namespace aeroptam {
 namespace {
@@ -150,5 +151,41 @@ TEST(SystemSim, ThreadedMappingTracksTheSameFlight) {
   EXPECT_LT(err->ate.rmse, 0.04 * err->gt_path_length);
 }
 
+}  // namespace
+}  // namespace aeroptam
+
+namespace aeroptam {
+namespace {
+TEST(SystemSim, RecoversWithinTenFramesAfterOneSecondOfBlackFrames) {
+  // Frames 180..209 (6 s to 7 s) are black: noise only.
+  const auto seq = simulated("survey", 300, {{6.0, 1.0}});
+  auto input = io::open_input(seq.string(), std::nullopt);
+  ASSERT_TRUE(input.ok());
+  auto sys = system::System::create(input->calibration->camera, deterministic_config());
+  ASSERT_TRUE(sys.ok());
+  std::vector<tracking::FrameResult> results;
+  while (true) {
+    auto f = input->source->next();
+    ASSERT_TRUE(f.ok());
+    if (!f->has_value()) break;
+    results.push_back((*sys)->process((*f)->grey, (*f)->t_s));
+  }
+  ASSERT_EQ(results.size(), 300u);
+  // No pose is claimed for the black frames once the tracker has noticed (a few frames).
+  int posed_in_blackout = 0;
+  for (int i = 185; i < 210; ++i) posed_in_blackout += results[static_cast<size_t>(i)].T_c_w ? 1 : 0;
+  EXPECT_EQ(posed_in_blackout, 0);
+  // Tracking is back within 10 frames of the view returning (frame 210), through relocalisation.
+  int back = -1;
+  for (int i = 210; i < 300; ++i) {
+    if (results[static_cast<size_t>(i)].T_c_w) {
+      back = i;
+      break;
+    }
+  }
+  ASSERT_GE(back, 210);
+  EXPECT_LE(back, 220);
+  EXPECT_GE((*sys)->relocalisations(), 1);
+}
 }  // namespace
 }  // namespace aeroptam

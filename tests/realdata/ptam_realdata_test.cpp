@@ -51,7 +51,7 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "tum_fr1_xyz_37");
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 37);
-  // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 34, 6.8 mm.
+  // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 34, 6.0 mm.
   EXPECT_GE(run.poses.size(), 33u);
   const auto e = errors_against_gt(dir, run);
   EXPECT_LT(e.ate.rmse, 0.010) << "ATE " << e.ate.rmse;
@@ -61,10 +61,10 @@ TEST(PtamRealData, TumFr2DeskTracksMostFrames) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "tum_fr2_desk_20");
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 20);
-  // PTAM's code: 13 of 20, 19.7 mm. Measured here: 18 of 20, ATE 77 mm (accuracy target 8 mm not met).
+  // PTAM's code: 13 of 20, 19.7 mm. Measured here: 15 of 20, ATE 8.9 mm (target 8 mm).
   EXPECT_GE(run.poses.size(), 14u);
   const auto e = errors_against_gt(dir, run);
-  EXPECT_LT(e.ate.rmse, 0.12) << "ATE " << e.ate.rmse;
+  EXPECT_LT(e.ate.rmse, 0.015) << "ATE " << e.ate.rmse;
 }
 
 TEST(PtamRealData, EurocStaticCameraDoesNotInitialiseAndSaysSo) {
@@ -80,7 +80,7 @@ TEST(PtamRealData, CrazyflieOfficeTracksMostOfTheCarriedFlight) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "crazyflie_fpv_office_147");
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 147);
-  // PTAM's code: 78 of 147. Target >= 120; measured 138.
+  // PTAM's code: 78 of 147. Target >= 120; measured 137.
   EXPECT_GE(run.poses.size(), 120u);
 }
 

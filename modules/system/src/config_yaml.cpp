@@ -101,6 +101,7 @@ void visit_fields(V& v, tracking::PoseUpdateConfig& c) {
   v("min_sigma2", c.min_sigma2);
   v("prior", c.prior);
   v("tukey_c", c.tukey_c);
+  v("inlier_max_error", c.inlier_max_error);
 }
 template <class V>
 void visit_fields(V& v, tracking::TrackerConfig& c) {
@@ -132,6 +133,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("keyframe_distance_ratio", c.keyframe_distance_ratio);
   v("keyframe_low_overlap_ratio", c.keyframe_low_overlap_ratio);
   v("keyframe_min_inliers_dodgy", c.keyframe_min_inliers_dodgy);
+  v("keyframe_measurement_max_error", c.keyframe_measurement_max_error);
   v("seed", c.seed);
 }
 template <class V>

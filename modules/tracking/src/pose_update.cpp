@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 
@@ -26,6 +27,7 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
   PoseUpdateResult out;
   out.T_c_w = T_c_w_init;
   out.weights.assign(ms.size(), 0.0);
+  out.errors.assign(ms.size(), std::numeric_limits<double>::infinity());
   if (ms.size() < 4) return out;
 
   std::vector<Vec2> err(ms.size());
@@ -79,7 +81,8 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
     if (!uv) continue;
     const Vec2 e_px = ms[i].uv - *uv;
     const double e2 = e_px.squaredNorm() / (ms[i].sigma_px * ms[i].sigma_px);
-    if (e2 >= c2) continue;
+    out.errors[i] = std::sqrt(e2);
+    if (e2 >= c2 || e2 >= config.inlier_max_error * config.inlier_max_error) continue;
     const double t = 1.0 - e2 / c2;
     out.weights[i] = t * t;
     ++out.inliers;

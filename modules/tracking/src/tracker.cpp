@@ -196,7 +196,8 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   std::vector<double> depths;
   for (size_t i = 0; i < found.size(); ++i) {
     if (upd.weights[i] <= 0) continue;
-    a.measurements.push_back(found[i]);
+    // Only well-fitting measurements go to the mapper with a keyframe.
+    if (upd.errors[i] <= config_.keyframe_measurement_max_error) a.measurements.push_back(found[i]);
     depths.push_back((a.T_c_w * ms[i].p_w).z());
   }
   if (!depths.empty()) {

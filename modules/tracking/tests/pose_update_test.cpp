@@ -73,3 +73,18 @@ TEST(PoseUpdate, TooFewMeasurementsLeavePoseUnchanged) {
 
 }  // namespace
 }  // namespace aeroptam::tracking
+
+namespace aeroptam::tracking {
+namespace {
+TEST(PoseUpdate, RandomMatchesAreNotInliers) {
+  // Every measurement is a random pixel near its prediction (what a noise-only frame gives):
+  // the robust scale grows with the errors, but the absolute gate leaves almost no inliers.
+  auto s = make_scene(300, 0.0, 0.0, 4);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  for (auto& m : s.ms) m.uv += Vec2(u(rng), u(rng)) * m.sigma_px * 2.0;  // 20 pixels of the search level
+  const auto r = update_pose(test_camera(), s.T_true, s.ms, {});
+  EXPECT_LT(r.inliers, 60);
+}
+}  // namespace
+}  // namespace aeroptam::tracking

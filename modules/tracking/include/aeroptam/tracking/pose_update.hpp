@@ -29,15 +29,22 @@ struct PoseUpdateConfig {
   double prior = 1e-6;          ///< diagonal damping keeping the normal equations well conditioned
   double tukey_c = 4.6851;      ///< Tukey constant (95% efficiency)
   double converged_step = 1e-10;  ///< stop when |delta|^2 falls below this
+  /// After the last iteration a measurement counts as an inlier only when its error is below this
+  /// many sigma_px, whatever the robust scale says. The Tukey scale follows the data: when every
+  /// match is wrong (a black or noise-only frame, a wrong relocalisation guess) it grows to the
+  /// search radius and would accept them all; this absolute gate keeps such frames from looking
+  /// well tracked.
+  double inlier_max_error = 6.0;
 };
 
 struct PoseUpdateResult {
   SE3 T_c_w;
   int iterations = 0;
-  int inliers = 0;              ///< measurements with non-zero final weight
+  int inliers = 0;              ///< measurements with non-zero final weight (see inlier_max_error)
   double sigma2 = 0;            ///< final robust scale (normalised units^2)
   double rms_inlier_px = 0;     ///< RMS reprojection error of inliers, level-0 pixels
   std::vector<double> weights;  ///< final Tukey weight per measurement (0 = outlier)
+  std::vector<double> errors;   ///< final error per measurement, in units of its sigma_px (inf if it does not project)
 };
 
 /// Robust Gauss-Newton pose refinement starting from T_c_w_init. Measurements that do not project

@@ -71,6 +71,8 @@ struct TrackerConfig {
   /// Force a keyframe (if GOOD) when the found fraction of map points falls below this, even if
   /// the distance rule is not met (the view is leaving the map).
   double keyframe_low_overlap_ratio = 0.5;
+  /// Measurements given to the mapper with a keyframe must fit the pose within this many sigma.
+  double keyframe_measurement_max_error = 2.5;
   /// A DODGY frame with at least this many inliers may still become a keyframe.
   int keyframe_min_inliers_dodgy = 60;
   std::uint32_t seed = 1;
