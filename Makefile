@@ -25,10 +25,14 @@ test-asan: deps
 	@cmake --build --preset asan -j$(JOBS)
 	@ctest --preset asan -j$(JOBS)
 
+# ThreadSanitizer on the code that runs threads: the mapper thread (threaded System runs) and the
+# prefetching frame source. Only those test binaries are built, to keep CI within its time.
+TSAN_TARGETS = aeroptam_integration_tests aeroptam_io_tests
+TSAN_TESTS = SystemSim\.Threaded|PrefetchingSource
 test-tsan: deps
 	@cmake --preset tsan >/dev/null
-	@cmake --build --preset tsan -j$(JOBS)
-	@ctest --preset tsan -j$(JOBS)
+	@cmake --build --preset tsan -j$(JOBS) --target $(TSAN_TARGETS)
+	@ctest --preset tsan -j$(JOBS) -R '$(TSAN_TESTS)'
 
 bench: build
 	@scripts/bench.sh
