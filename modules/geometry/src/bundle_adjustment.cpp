@@ -197,21 +197,28 @@ Result<BAReport> run_bundle_adjustment(BAProblem& problem, const BAConfig& confi
   report.outlier.assign(n_obs, false);
 
   // Starting residuals: observations that do not project are excluded from the solve.
+  // Whitened residual norm of every observation not yet excluded (an observation that no longer
+  // projects is excluded); `norms` receives the norms of the kept ones.
   std::vector<char> excluded(n_obs, 0);
-  std::vector<double> start_norm(n_obs, 0.0);
   std::vector<double> norms;
   norms.reserve(n_obs);
-  for (size_t j = 0; j < n_obs; ++j) {
-    const auto& o = problem.observations[j];
-    const auto r = reprojection_residual(problem.camera(o.cam), problem.T_c_w[static_cast<size_t>(o.cam)],
-                                         problem.p_w[static_cast<size_t>(o.point)], o.uv, o.sigma_px);
-    if (!r) {
-      excluded[j] = 1;
-      continue;
+  auto residual_norms = [&](std::vector<double>& per_obs) {
+    norms.clear();
+    for (size_t j = 0; j < n_obs; ++j) {
+      if (excluded[j]) continue;
+      const auto& o = problem.observations[j];
+      const auto r = reprojection_residual(problem.camera(o.cam), problem.T_c_w[static_cast<size_t>(o.cam)],
+                                           problem.p_w[static_cast<size_t>(o.point)], o.uv, o.sigma_px);
+      if (!r) {
+        excluded[j] = 1;
+        continue;
+      }
+      per_obs[j] = r->norm();
+      norms.push_back(per_obs[j]);
     }
-    start_norm[j] = r->norm();
-    norms.push_back(start_norm[j]);
-  }
+  };
+  std::vector<double> start_norm(n_obs, 0.0);
+  residual_norms(start_norm);
   const double sigma = robust_sigma(norms, config);
   report.sigma_px = sigma;
 
@@ -333,19 +340,7 @@ Result<BAReport> run_bundle_adjustment(BAProblem& problem, const BAConfig& confi
 
   // Final residuals, re-estimated sigma, outlier flags and RMS over the inliers.
   std::vector<double> final_norm(n_obs, 0.0);
-  norms.clear();
-  for (size_t j = 0; j < n_obs; ++j) {
-    if (excluded[j]) continue;
-    const auto& o = problem.observations[j];
-    const auto r = reprojection_residual(problem.camera(o.cam), problem.T_c_w[static_cast<size_t>(o.cam)],
-                                         problem.p_w[static_cast<size_t>(o.point)], o.uv, o.sigma_px);
-    if (!r) {
-      excluded[j] = 1;
-      continue;
-    }
-    final_norm[j] = r->norm();
-    norms.push_back(final_norm[j]);
-  }
+  residual_norms(final_norm);
   const double final_sigma = robust_sigma(norms, config);
   const double gate2 = config.outlier_chi2 * final_sigma * final_sigma;
   double sum_start = 0.0, sum_final = 0.0;

@@ -351,6 +351,27 @@ Result<Calibration> read_opencv_yaml(const YamlDoc& d, std::optional<ImageSize> 
   return read_opencv_values(d.file, "opencv-yaml", *K, "camera_matrix", dist, "distortion_coefficients", size, 0.0);
 }
 
+// The optional distortion_model (default "none") and coefficient list (key `coeffs_key`, default
+// empty) shared by EuRoC's sensor.yaml and the sequence calib.yaml.
+struct Distortion {
+  std::string model = "none";
+  std::vector<double> coeffs;
+};
+Result<Distortion> read_distortion(const YamlDoc& d, const char* coeffs_key) {
+  Distortion out;
+  if (d.has("distortion_model")) {
+    auto m = d.text("distortion_model");
+    if (!m) return m.error();
+    out.model = *m;
+  }
+  if (d.has(coeffs_key)) {
+    auto v = d.numbers(coeffs_key);
+    if (!v) return v.error();
+    out.coeffs = *v;
+  }
+  return out;
+}
+
 Result<Calibration> read_euroc_yaml(const YamlDoc& d) {
   if (d.has("camera_model")) {
     auto m = d.text("camera_model");
@@ -368,18 +389,10 @@ Result<Calibration> read_euroc_yaml(const YamlDoc& d) {
     return d.error(d.root["resolution"], "resolution", "expected [width, height] in pixels");
   }
   const double fx = (*intr)[0], fy = (*intr)[1], cx = (*intr)[2], cy = (*intr)[3];
-  std::string model = "none";
-  if (d.has("distortion_model")) {
-    auto m = d.text("distortion_model");
-    if (!m) return m.error();
-    model = *m;
-  }
-  std::vector<double> dist;
-  if (d.has("distortion_coefficients")) {
-    auto v = d.numbers("distortion_coefficients");
-    if (!v) return v.error();
-    dist = *v;
-  }
+  auto distortion = read_distortion(d, "distortion_coefficients");
+  if (!distortion) return distortion.error();
+  const std::string model = distortion->model;
+  const std::vector<double> dist = distortion->coeffs;
   CameraParams params = PinholeParams{fx, fy, cx, cy};
   if (model == "radial-tangential" || model == "radtan" || model == "plumb_bob") {
     auto p = radtan_params(d.file, "distortion_coefficients", fx, fy, cx, cy, dist);
@@ -429,18 +442,10 @@ Result<Calibration> read_sequence_yaml(const YamlDoc& d) {
     if (!v) return v.error();
     k[i] = *v;
   }
-  std::string model = "none";
-  if (d.has("distortion_model")) {
-    auto m = d.text("distortion_model");
-    if (!m) return m.error();
-    model = *m;
-  }
-  std::vector<double> dist;
-  if (d.has("distortion_coeffs")) {
-    auto v = d.numbers("distortion_coeffs");
-    if (!v) return v.error();
-    dist = *v;
-  }
+  auto distortion = read_distortion(d, "distortion_coeffs");
+  if (!distortion) return distortion.error();
+  const std::string model = distortion->model;
+  const std::vector<double> dist = distortion->coeffs;
   const YAML::Node dm = d.root["distortion_model"];
   CameraParams params = PinholeParams{k[0], k[1], k[2], k[3]};
   if (model == "none") {
