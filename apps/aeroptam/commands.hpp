@@ -14,5 +14,6 @@ void register_eval(CLI::App& app, Action& action);
 void register_simulate(CLI::App& app, Action& action);
 void register_info(CLI::App& app, Action& action);
 void register_run(CLI::App& app, Action& action);
+void register_eval_obstacles(CLI::App& app, Action& action);
 
 }  // namespace aeroptam::app

@@ -1,0 +1,64 @@
+// aeroptam eval-obstacles RUN_DIR SIM_DIR: the run's warnings against the simulator's truth.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "aeroptam/eval/obstacle_eval.hpp"
+#include "commands.hpp"
+
+namespace aeroptam::app {
+namespace {
+struct Args {
+  std::string run;
+  std::string sim;
+  bool json = false;
+  eval::ObstacleEvalOptions options;
+};
+
+int run_eval_obstacles(const Args& a) {
+  auto truth = eval::load_sim_truth(std::filesystem::path(a.sim) / "truth.csv");
+  if (!truth) {
+    std::fprintf(stderr, "aeroptam: error: %s\n", truth.error().message.c_str());
+    return 1;
+  }
+  auto warnings = eval::load_warning_intervals(std::filesystem::path(a.run) / "warnings.jsonl");
+  if (!warnings) {
+    std::fprintf(stderr, "aeroptam: error: %s\n", warnings.error().message.c_str());
+    return 1;
+  }
+  const auto r = eval::evaluate_warnings(*truth, *warnings, a.options);
+  if (a.json) {
+    std::cout << nlohmann::json{{"approaches", r.approaches}, {"warned", r.warned}, {"recall", r.recall},
+                                {"lead_times_s", r.lead_times}, {"median_lead_s", r.median_lead_s},
+                                {"min_lead_s", r.min_lead_s}, {"frames", r.frames}, {"false_frames", r.false_frames},
+                                {"false_fraction", r.false_fraction}, {"warnings", r.warnings}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << fmt::format("close approaches (true TTC < {:.1f} s)  {}\n", a.options.ttc_threshold_s, r.approaches)
+              << fmt::format("warned                               {}  (recall {:.0f}%)\n", r.warned, 100 * r.recall)
+              << fmt::format("lead time                            median {:.2f} s  min {:.2f} s\n", r.median_lead_s,
+                             r.min_lead_s)
+              << fmt::format("false-warning frames                 {} of {} ({:.1f}%)\n", r.false_frames, r.frames,
+                             100 * r.false_fraction)
+              << fmt::format("warnings in the run                  {}\n", r.warnings);
+  }
+  return 0;
+}
+}  // namespace
+
+void register_eval_obstacles(CLI::App& app, Action& action) {
+  auto args = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("eval-obstacles", "Obstacle warnings of a run against a simulated flight's truth.csv");
+  cmd->add_option("RUN_DIR", args->run, "output folder of 'aeroptam run' (warnings.jsonl)")->required();
+  cmd->add_option("SIM_DIR", args->sim, "the simulated sequence folder (truth.csv)")->required();
+  cmd->add_flag("--json", args->json, "print one JSON object");
+  cmd->add_option("--ttc", args->options.ttc_threshold_s, "TTC threshold of a close approach, s")->capture_default_str();
+  cmd->callback([args, &action] { action = [args] { return run_eval_obstacles(*args); }; });
+}
+
+}  // namespace aeroptam::app

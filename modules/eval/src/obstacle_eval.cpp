@@ -1,0 +1,147 @@
+#include "aeroptam/eval/obstacle_eval.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace aeroptam::eval {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+bool parse_double(const std::string& s, double& v) {
+  if (s == "inf") {
+    v = kInf;
+    return true;
+  }
+  try {
+    size_t used = 0;
+    v = std::stod(s, &used);
+    return used == s.size();
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+}  // namespace
+
+Result<std::vector<TruthFrame>> load_sim_truth(const std::filesystem::path& csv) {
+  std::ifstream f(csv);
+  if (!f) return make_error(csv.string(), "", "cannot open the simulator truth (expected truth.csv)");
+  std::string line;
+  if (!std::getline(f, line)) return make_error(csv.string(), "1", "empty file, expected a header line");
+  const auto header = split_csv(line);
+  std::map<std::string, size_t> col;
+  for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  for (const char* need : {"frame", "t", "distance", "ttc"}) {
+    if (!col.count(need)) return make_error(csv.string(), "1", std::string("expected a column '") + need + "'");
+  }
+  std::vector<TruthFrame> out;
+  int lineno = 1;
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    const auto cells = split_csv(line);
+    TruthFrame tf;
+    double frame = 0;
+    if (cells.size() != header.size() || !parse_double(cells[col["frame"]], frame) ||
+        !parse_double(cells[col["t"]], tf.t) || !parse_double(cells[col["distance"]], tf.distance) ||
+        !parse_double(cells[col["ttc"]], tf.ttc)) {
+      return make_error(csv.string(), std::to_string(lineno), "expected numbers in frame, t, distance, ttc");
+    }
+    tf.frame = static_cast<int>(frame);
+    out.push_back(tf);
+  }
+  return out;
+}
+
+Result<std::vector<WarningInterval>> load_warning_intervals(const std::filesystem::path& jsonl) {
+  std::ifstream f(jsonl);
+  if (!f) return make_error(jsonl.string(), "", "cannot open the warnings (expected warnings.jsonl of a run)");
+  std::vector<WarningInterval> out;
+  std::map<int, size_t> open;  // obstacle id -> index of its open interval
+  std::string line;
+  int lineno = 0;
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception&) {
+      return make_error(jsonl.string(), std::to_string(lineno), "not valid JSON");
+    }
+    if (!j.contains("event") || !j.contains("obstacle_id") || !j.contains("t"))
+      return make_error(jsonl.string(), std::to_string(lineno), "expected fields event, obstacle_id, t");
+    const int id = j["obstacle_id"].get<int>();
+    const double t = j["t"].get<double>();
+    if (j["event"] == "start") {
+      open[id] = out.size();
+      out.push_back({id, t, kInf});
+    } else if (auto it = open.find(id); it != open.end()) {
+      out[it->second].t_end = t;
+      open.erase(it);
+    }
+  }
+  return out;
+}
+
+ObstacleEvalResult evaluate_warnings(const std::vector<TruthFrame>& truth, const std::vector<WarningInterval>& warnings,
+                                     const ObstacleEvalOptions& options) {
+  ObstacleEvalResult r;
+  r.frames = static_cast<int>(truth.size());
+  r.warnings = static_cast<int>(warnings.size());
+  const double thr = options.ttc_threshold_s;
+  auto active_at = [&](double t) {
+    return std::any_of(warnings.begin(), warnings.end(), [&](const WarningInterval& w) { return w.t_start <= t && t < w.t_end; });
+  };
+  for (const auto& tf : truth) {
+    if (active_at(tf.t) && !(tf.ttc <= options.false_ttc_factor * thr)) ++r.false_frames;
+  }
+  for (size_t i = 0; i < truth.size();) {
+    if (!(truth[i].ttc < thr)) {
+      ++i;
+      continue;
+    }
+    size_t j = i;
+    size_t closest = i;
+    while (j < truth.size() && truth[j].ttc < thr) {
+      if (truth[j].distance < truth[closest].distance) closest = j;
+      ++j;
+    }
+    ++r.approaches;
+    const double t_first = truth[i].t, t_last = truth[j - 1].t;
+    double start = kInf;
+    for (const auto& w : warnings) {
+      if (w.t_start <= t_last && w.t_end >= t_first - thr) start = std::min(start, w.t_start);
+    }
+    if (std::isfinite(start)) {
+      ++r.warned;
+      r.lead_times.push_back(truth[closest].t - start);
+    }
+    i = j;
+  }
+  r.recall = r.approaches > 0 ? static_cast<double>(r.warned) / r.approaches : 1.0;
+  r.false_fraction = r.frames > 0 ? static_cast<double>(r.false_frames) / r.frames : 0.0;
+  if (!r.lead_times.empty()) {
+    auto lt = r.lead_times;
+    std::sort(lt.begin(), lt.end());
+    r.min_lead_s = lt.front();
+    r.median_lead_s = lt.size() % 2 ? lt[lt.size() / 2] : 0.5 * (lt[lt.size() / 2 - 1] + lt[lt.size() / 2]);
+  }
+  return r;
+}
+
+}  // namespace aeroptam::eval
