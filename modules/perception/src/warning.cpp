@@ -114,16 +114,7 @@ std::vector<WarningEvent> WarningEngine::update(double t, int64_t frame, double 
       continue;
     }
     if (st.active && ++st.clear_count >= config_.clear_frames) {
-      WarningEvent ev = st.last;
-      ev.kind = WarningEvent::Kind::kEnd;
-      ev.t = t;
-      ev.frame = frame;
-      ev.t_start = st.start.t;
-      ev.frame_start = st.start.frame;
-      ev.lead_time = st.start.lead_time;
-      ev.min_distance = st.min_distance;
-      ev.reason = "lost";
-      ends.push_back(ev);
+      ends.push_back(end_event(st, t, frame, "lost"));
       st.active = false;
     }
     if (!st.active) {
@@ -138,20 +129,24 @@ std::vector<WarningEvent> WarningEngine::update(double t, int64_t frame, double 
   return ends;
 }
 
+WarningEvent WarningEngine::end_event(const State& st, double t, int64_t frame, const char* reason) {
+  WarningEvent ev = st.last;
+  ev.kind = WarningEvent::Kind::kEnd;
+  ev.t = t;
+  ev.frame = frame;
+  ev.t_start = st.start.t;
+  ev.frame_start = st.start.frame;
+  ev.lead_time = st.start.lead_time;
+  ev.min_distance = st.min_distance;
+  ev.reason = reason;
+  return ev;
+}
+
 std::vector<WarningEvent> WarningEngine::finish(double t, int64_t frame) {
   std::vector<WarningEvent> out;
   for (auto& [id, st] : states_) {
     if (!st.active) continue;
-    WarningEvent ev = st.last;
-    ev.kind = WarningEvent::Kind::kEnd;
-    ev.t = t;
-    ev.frame = frame;
-    ev.t_start = st.start.t;
-    ev.frame_start = st.start.frame;
-    ev.lead_time = st.start.lead_time;
-    ev.min_distance = st.min_distance;
-    ev.reason = "finish";
-    out.push_back(ev);
+    out.push_back(end_event(st, t, frame, "finish"));
   }
   states_.clear();
   return out;

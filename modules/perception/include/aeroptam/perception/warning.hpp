@@ -105,6 +105,8 @@ class WarningEngine {
     WarningEvent last;   // values at the last frame the obstacle was seen
     double min_distance = 0.0;
   };
+  /// The end event of an active warning: its last values, ended at (t, frame) for `reason`.
+  static WarningEvent end_event(const State& st, double t, int64_t frame, const char* reason);
   WarningConfig config_;
   std::map<int, State> states_;
 };
