@@ -301,11 +301,9 @@ void Mapper::do_add_keyframe(KeyFrameProposal p) {
   const map::KeyFrameId id = map_.add_keyframe(std::move(kf));
   map_.update_depth_stats(map_.keyframe(id));
   const map::KeyFrameId near = nearest_keyframe(id);
-  const map::PointId first_new = static_cast<map::PointId>(map_.points().size());
   if (near >= 0) {
     for (int level = 0; level < map::kLevels; ++level) add_points_epipolar(id, near, level);
   }
-  (void)first_new;
   work_.local_ba_due = true;
   work_.refind_due = true;
   work_.global_ba_due = true;

@@ -42,20 +42,21 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
   last_perception_.reset();
   if (perception_ && result.T_c_w) {
     const auto snap = map_->snapshot();
-    std::vector<Vec3> pts;
-    std::vector<std::uint64_t> ids;
-    pts.reserve(snap->points.size());
-    ids.reserve(snap->points.size());
-    for (const auto& p : snap->points) {
-      pts.push_back(p.p_w);
-      ids.push_back(static_cast<std::uint64_t>(p.id));
+    if (snap->version != perception_version_) {
+      perception_version_ = snap->version;
+      perception_points_.clear();
+      perception_ids_.clear();
+      for (const auto& p : snap->points) {
+        perception_points_.push_back(p.p_w);
+        perception_ids_.push_back(static_cast<std::uint64_t>(p.id));
+      }
     }
     perception::PerceptionInput in;
     in.t = t;
     in.frame_index = result.index;
     in.T_w_c = result.T_c_w->inverse();
-    in.points_w = pts;
-    in.point_ids = ids;
+    in.points_w = perception_points_;
+    in.point_ids = perception_ids_;
     in.map_version = snap->version;
     last_perception_ = perception_->process(in);
   }

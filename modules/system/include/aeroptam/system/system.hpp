@@ -6,6 +6,7 @@
 // Responsible for: wiring the parts, the per-frame sequence (prepare -> relocalisation
 // candidates when lost -> track), end of stream, and notifying observers. Not responsible for:
 // reading frames, writing files, serving the UI (observers and apps do that).
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -71,6 +72,11 @@ class System {
   std::unique_ptr<relocalisation::Relocaliser> relocaliser_;
   std::unique_ptr<tracking::Tracker> tracker_;
   std::unique_ptr<perception::Perception> perception_;
+  // The map points as perception reads them, refilled only when the snapshot version changes
+  // (keyframes and bundle adjustment), not on every tracked frame.
+  std::uint64_t perception_version_ = 0;
+  std::vector<Vec3> perception_points_;
+  std::vector<std::uint64_t> perception_ids_;
   std::optional<perception::PerceptionFrame> last_perception_;
   std::vector<SystemObserver*> observers_;
   int relocalisations_ = 0;
