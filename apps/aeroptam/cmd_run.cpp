@@ -28,6 +28,7 @@ struct RunArgs {
   std::string out;
   std::string config;
   bool deterministic = false;
+  bool pace = false;
   long max_frames = 0;
   double rate = 0;
   bool quiet = false;
@@ -80,6 +81,7 @@ int run(const RunArgs& a) {
     cfg = *loaded;
   }
   if (a.deterministic) cfg.deterministic = true;
+  if (a.pace) cfg.pace_to_mapper = true;
 
   io::SourceOptions so;
   so.rate_hz = a.rate;
@@ -258,6 +260,8 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->add_option("--config", args->config, "YAML configuration (any subset of config.yaml's keys)");
   cmd->add_flag("--deterministic", args->deterministic, "map inline on one thread: identical results run to run");
+  cmd->add_flag("--pace", args->pace,
+                "recorded input: mapping on its thread, but each frame waits until the mapper has taken in the queued keyframes");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many frames");
   cmd->add_option("--rate", args->rate, "frame rate for a plain image folder (Hz)");
   cmd->add_flag("--quiet", args->quiet, "no progress or summary on the terminal");

@@ -139,16 +139,53 @@ TEST(SystemSim, TwoSystemsInOneProcessAreIndependent) {
 }
 
 TEST(SystemSim, ThreadedMappingTracksTheSameFlight) {
+  // Mapping on its own thread, paced so that each frame waits for queued keyframes to be taken
+  // in (bundle adjustment runs beside tracking): as accurate as the deterministic run, whatever
+  // the machine's load (sanitizers, other tests on the other core).
   const auto seq = simulated("survey", 240);
   system::SystemConfig cfg;
   cfg.deterministic = false;
+  cfg.pace_to_mapper = true;
   const auto r = run_system(seq, cfg);
   ASSERT_GE(r.first_tracked, 0);
   EXPECT_LT(r.first_tracked, 60);
   EXPECT_GE(static_cast<double>(r.poses.size()), 0.9 * (r.frames - r.first_tracked));
   auto err = eval::evaluate(r.poses, ground_truth(seq), {});
   ASSERT_TRUE(err.ok()) << err.error().message;
-  EXPECT_LT(err->ate.rmse, 0.04 * err->gt_path_length);
+  EXPECT_LT(err->ate.rmse, 0.04 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+}
+
+TEST(SystemSim, ThreadedFreeRunningKeepsAConsistentMap) {
+  // Free-running threads, frames as fast as the tracker takes them: how far the mapper keeps up
+  // depends on the machine, so only what must hold at any speed is asserted (the map is built,
+  // every pose is finite, finish() joins the thread with a final bundle adjustment).
+  const auto seq = simulated("survey", 240);
+  system::SystemConfig cfg;
+  cfg.deterministic = false;
+  auto input = io::open_input(seq.string(), std::nullopt);
+  ASSERT_TRUE(input.ok());
+  auto sys = system::System::create(input->calibration->camera, cfg);
+  ASSERT_TRUE(sys.ok());
+  int frames = 0, posed = 0;
+  while (true) {
+    auto f = input->source->next();
+    ASSERT_TRUE(f.ok());
+    if (!f->has_value()) break;
+    const auto res = (*sys)->process((*f)->grey, (*f)->t_s);
+    if (res.T_c_w) {
+      ++posed;
+      EXPECT_TRUE(res.T_c_w->matrix().allFinite()) << "frame " << frames;
+    }
+    ++frames;
+  }
+  (*sys)->finish();
+  EXPECT_EQ(frames, 240);
+  EXPECT_GT(posed, 0);
+  const auto snap = (*sys)->map_snapshot();
+  EXPECT_GE(snap->keyframes.size(), 2u);
+  EXPECT_GT(snap->points.size(), 50u);
+  for (const auto& p : snap->points) EXPECT_TRUE(p.p_w.allFinite());
+  EXPECT_GE((*sys)->mapper_stats().global_ba_runs, 1);
 }
 
 }  // namespace

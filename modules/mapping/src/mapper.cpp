@@ -161,6 +161,12 @@ void Mapper::finish() {
   thread_.join();
 }
 
+void Mapper::wait_until_drained() {
+  if (deterministic_ || !thread_.joinable()) return;
+  std::unique_lock lock(inbox_mutex_);
+  drained_cv_.wait(lock, [&] { return (inbox_.messages.empty() && inbox_.in_flight == 0) || inbox_.finishing; });
+}
+
 void Mapper::run(std::stop_token stop) {
   while (!stop.stop_requested()) {
     std::optional<Message> msg;
@@ -183,6 +189,7 @@ void Mapper::run(std::stop_token stop) {
       if (task == MapperTask::kInitialise || task == MapperTask::kAddKeyFrame) {
         msg = std::move(inbox_.messages.front());
         inbox_.messages.pop_front();
+        ++inbox_.in_flight;
         if (inbox_.messages.empty()) abort_ba_ = false;
       } else {
         abort_ba_ = !inbox_.messages.empty();
@@ -191,10 +198,12 @@ void Mapper::run(std::stop_token stop) {
     if (msg) {
       const bool is_kf = std::holds_alternative<KeyFrameProposal>(*msg);
       process(std::move(*msg));
-      if (is_kf) {
+      {
         std::lock_guard lock(inbox_mutex_);
-        --inbox_.keyframes;
+        if (is_kf) --inbox_.keyframes;
+        --inbox_.in_flight;
       }
+      drained_cv_.notify_all();
       continue;
     }
     switch (next_mapper_task(work_)) {

@@ -29,6 +29,7 @@ System::~System() {
 }
 
 tracking::FrameResult System::process(const cv::Mat& grey, double t) {
+  if (config_.pace_to_mapper) mapper_->wait_until_drained();
   auto features = tracker_->prepare(grey, t);
   std::vector<SE3> candidates;
   if (tracker_->lost()) {

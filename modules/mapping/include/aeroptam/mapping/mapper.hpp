@@ -115,6 +115,9 @@ class Mapper final : public map::MapperInbox {
   /// End of stream: processes everything queued, runs a final global BA, and stops the thread.
   /// Idempotent.
   void finish();
+  /// Threaded mode: blocks until every queued message (initialisation, keyframes) has been taken
+  /// into the map; bundle adjustment may still be running. Returns at once in deterministic mode.
+  void wait_until_drained();
   MapperStats stats() const;
 
  private:
@@ -144,6 +147,7 @@ class Mapper final : public map::MapperInbox {
   struct Inbox {
     std::deque<Message> messages;
     int keyframes = 0;
+    int in_flight = 0;  ///< messages taken off the queue and still being processed
     InitState init = InitState::kNone;
     std::string init_failure;
     bool finishing = false;
@@ -151,6 +155,7 @@ class Mapper final : public map::MapperInbox {
   };
   mutable std::mutex inbox_mutex_;
   std::condition_variable_any inbox_cv_;
+  std::condition_variable drained_cv_;  ///< notified when a message has been processed
   Inbox inbox_;
   /// Set by the tracker's thread when work arrives; bundle adjustment polls it to abort.
   std::atomic<bool> abort_ba_{false};

@@ -30,6 +30,11 @@ struct SystemConfig {
   bool perception_enabled = true;
   /// Mapping inline on the caller's thread, in order: bit-identical results run to run.
   bool deterministic = false;
+  /// Threaded mode on recorded input: before each frame is tracked, wait until the mapper has
+  /// taken in every queued keyframe (bundle adjustment still runs beside tracking). The run then
+  /// does not depend on how fast this machine is against the frame rate, and the map grows as it
+  /// would on a fast machine. Off for live cameras, where frames cannot wait.
+  bool pace_to_mapper = false;
   Status validate() const;
 };
 
