@@ -62,8 +62,8 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
     last_perception_ = perception_->process(in);
   }
   for (auto* o : observers_) {
-    o->on_frame(result, *features);
     if (last_perception_) o->on_perception(*last_perception_);
+    o->on_frame(result, *features);
   }
   return result;
 }

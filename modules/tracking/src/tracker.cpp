@@ -299,6 +299,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
         r.attempted = a.attempted;
         r.found = a.found;
         r.inliers = a.inliers;
+        r.measurements = a.measurements;
         r.relocalised = true;
         r.message = "relocalised";
         return r;
@@ -338,6 +339,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   T_c_w_ = a.T_c_w;
   r.status = a.quality;
   r.T_c_w = a.T_c_w;
+  r.measurements = a.measurements;
 
   if (want_keyframe(*snap, *frame, a)) {
     make_candidates(*frame);

@@ -38,7 +38,8 @@ struct SystemConfig {
   Status validate() const;
 };
 
-/// Receives what the system produced; called on the caller's thread, after each frame.
+/// Receives what the system produced; called on the caller's thread, after each frame:
+/// on_perception first (tracked frames, perception on), then on_frame.
 class SystemObserver {
  public:
   virtual ~SystemObserver() = default;

@@ -90,6 +90,8 @@ struct FrameResult {
   std::array<int, map::kLevels> corners{};    ///< FAST corners per level
   std::array<int, map::kLevels> thresholds{}; ///< FAST thresholds used per level
   int inliers = 0;
+  /// The map points found in this frame (inliers of the final pose update), level-0 pixels.
+  std::vector<map::Measurement> measurements;
   bool coarse_stage = false;
   bool keyframe_proposed = false;
   bool relocalised = false;
