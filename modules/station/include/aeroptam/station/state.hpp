@@ -1,0 +1,57 @@
+#pragma once
+// The ground station's JSON documents (docs/station-protocol.md): the live state of one frame
+// and the map. Pure functions of plain data, so they are tested without a server.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "aeroptam/core/camera.hpp"
+#include "aeroptam/core/lie.hpp"
+#include "aeroptam/map/map.hpp"
+#include "aeroptam/perception/perception.hpp"
+#include "aeroptam/perception/warning.hpp"
+#include "aeroptam/station/playback.hpp"
+#include "aeroptam/tracking/tracker.hpp"
+
+namespace aeroptam::station {
+
+/// What the station keeps of one processed frame (copied on the tracker's thread).
+struct FrameCapture {
+  tracking::FrameResult result;
+  std::optional<perception::PerceptionFrame> perception;
+  double tracking_ms = 0.0;
+  int keyframes = 0;
+  int map_points = 0;
+  std::uint64_t map_version = 0;
+  /// The warning rule's distance (perception config), for the active warnings' "distance".
+  perception::DistanceMode distance_mode = perception::DistanceMode::kCentre;
+};
+
+/// Rates and flags measured by the station itself.
+struct StationTelemetry {
+  std::uint64_t seq = 0;
+  double fps = 0.0;
+  double latency_ms = 0.0;
+  bool finished = false;
+};
+
+/// The bounding box, in level-0 pixels and clipped to the image, of the projection of the
+/// world-frame box [box_min_w, box_max_w] seen from T_c_w; nullopt when a corner is behind the
+/// camera or the box is outside the image.
+std::optional<std::array<double, 4>> project_box(const Camera& camera, const SE3& T_c_w, const Vec3& box_min_w,
+                                                 const Vec3& box_max_w);
+
+/// The state document (protocol "State JSON"). Non-finite numbers become null.
+nlohmann::json state_json(const FrameCapture& capture, const Camera& camera, const PlaybackState& playback,
+                          const StationTelemetry& telemetry);
+
+/// The map document: points with their source level, keyframes (T_w_c row-major) and the
+/// trajectory (t, camera centre), world frame, map units.
+nlohmann::json map_json(const map::MapSnapshot& snapshot, const std::vector<std::pair<double, Vec3>>& trajectory);
+
+}  // namespace aeroptam::station

@@ -1,0 +1,471 @@
+#include "aeroptam/station/station.hpp"
+
+#include <httplib.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+
+namespace aeroptam::station {
+namespace {
+
+bool is_loopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+// Content types of the files the page is made of; anything else under the root is not served.
+const char* content_type(const std::filesystem::path& p) {
+  const std::string ext = p.extension().string();
+  if (ext == ".html") return "text/html; charset=utf-8";
+  if (ext == ".js" || ext == ".mjs") return "text/javascript; charset=utf-8";
+  if (ext == ".css") return "text/css; charset=utf-8";
+  if (ext == ".svg") return "image/svg+xml";
+  if (ext == ".png") return "image/png";
+  if (ext == ".ico") return "image/x-icon";
+  if (ext == ".json" || ext == ".map") return "application/json";
+  if (ext == ".wav") return "audio/wav";
+  return nullptr;
+}
+
+// True when `p` is `root` or inside it (both canonical).
+bool inside(const std::filesystem::path& root, const std::filesystem::path& p) {
+  auto r = root.begin(), q = p.begin();
+  for (; r != root.end(); ++r, ++q) {
+    if (q == p.end() || *r != *q) return false;
+  }
+  return true;
+}
+
+void json_error(httplib::Response& res, int status, const std::string& what) {
+  res.status = status;
+  res.set_content(nlohmann::json{{"error", what}}.dump(), "application/json");
+}
+
+constexpr const char* kInitialState =
+    R"({"seq":0,"frame":-1,"t":null,"status":"initialising","message":"waiting for the first frame",)"
+    R"("finished":false,"live":false,"paused":false,"speed":1.0,"fps":0,"latency_ms":null,"tracking_ms":null,)"
+    R"("image":null,"corners":[0,0,0,0],"thresholds":[0,0,0,0],"attempted":[0,0,0,0],"found":[0,0,0,0],)"
+    R"("points":[],"pose":null,"keyframes":0,"map_points":0,"map_version":0,"units":"map units",)"
+    R"("obstacles":[],"warnings":[],"warning_thresh":null,"horizontal_speed":null})";
+
+}  // namespace
+
+Status StationConfig::validate() const {
+  const std::string f = "station";
+  if (host.empty()) return make_error("", f + ".host", "expected an address to listen on, e.g. 127.0.0.1");
+  if (port < 0 || port > 65535) return make_error("", f + ".port", fmt::format("expected 0..65535, got {}", port));
+  if (!is_loopback(host) && !allow_remote)
+    return make_error("", f + ".host",
+                      fmt::format("{} is not a loopback address: the station would show the map and the camera to the "
+                                  "network; ask for it explicitly with --allow-remote",
+                                  host));
+  if (!(publish_hz > 0 && publish_hz <= 60)) return make_error("", f + ".publish_hz", "expected (0, 60] updates per second");
+  if (!(map_hz > 0 && map_hz <= 30)) return make_error("", f + ".map_hz", "expected (0, 30] map updates per second");
+  if (max_stream_clients < 1 || max_stream_clients > 256) return make_error("", f + ".max_stream_clients", "expected 1..256");
+  if (jpeg_quality < 10 || jpeg_quality > 100) return make_error("", f + ".jpeg_quality", "expected 10..100");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(web_root / "index.html", ec))
+    return make_error(web_root.string(), "", "no index.html in the station's web root (built by the aeroptam_web target)");
+  return {};
+}
+
+Status parse_listen_address(const std::string& text, StationConfig& config) {
+  auto bad = [&](const std::string& why) {
+    return make_error("", "--serve " + text, why + " (expected HOST:PORT, HOST, :PORT or [IPv6]:PORT)");
+  };
+  std::string host = config.host, port_text;
+  if (text.empty()) return Status::success();
+  if (text.front() == '[') {
+    const auto close = text.find(']');
+    if (close == std::string::npos) return bad("unclosed '['");
+    host = text.substr(1, close - 1);
+    if (close + 1 < text.size()) {
+      if (text[close + 1] != ':') return bad("expected ':' after ']'");
+      port_text = text.substr(close + 2);
+    }
+  } else {
+    const auto colon = text.rfind(':');
+    if (colon == std::string::npos) {
+      host = text;
+    } else {
+      if (text.find(':') != colon) return bad("an IPv6 address needs brackets");
+      if (colon > 0) host = text.substr(0, colon);
+      port_text = text.substr(colon + 1);
+    }
+  }
+  if (host.empty()) return bad("empty host");
+  if (!text.empty() && text.find(':') != std::string::npos && port_text.empty() && text.front() != '[')
+    return bad("empty port");
+  if (!port_text.empty()) {
+    if (port_text.size() > 5 || port_text.find_first_not_of("0123456789") != std::string::npos) return bad("the port is not a number");
+    const int port = std::stoi(port_text);
+    if (port > 65535) return bad("the port is above 65535");
+    config.port = port;
+  }
+  config.host = host;
+  return Status::success();
+}
+
+Result<std::filesystem::path> default_web_root() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return make_error("/proc/self/exe", "", "cannot find the running executable to locate the web root; pass --web-root");
+  const auto root = exe.parent_path().parent_path() / "share" / "aeroptam" / "web";
+  if (!std::filesystem::is_regular_file(root / "index.html", ec))
+    return make_error(root.string(), "", "no index.html: the station's web page was not built (target aeroptam_web); pass --web-root");
+  return root;
+}
+
+Station::Station(const StationConfig& config, const system::System& system, Playback& playback)
+    : config_(config), system_(system), playback_(playback) {
+  pub_.state = kInitialState;
+}
+
+Result<std::unique_ptr<Station>> Station::start(const StationConfig& config, const system::System& system,
+                                                Playback& playback) {
+  if (auto st = config.validate(); !st) return st.error();
+  std::unique_ptr<Station> s(new Station(config, system, playback));
+  std::error_code ec;
+  s->web_root_ = std::filesystem::canonical(config.web_root, ec);
+  if (ec) return make_error(config.web_root.string(), "", "cannot resolve the web root: " + ec.message());
+  s->server_ = std::make_unique<httplib::Server>();
+  s->setup_routes();
+  auto& svr = *s->server_;
+  if (config.port == 0) {
+    s->port_ = svr.bind_to_any_port(config.host);
+  } else {
+    s->port_ = svr.bind_to_port(config.host, config.port) ? config.port : -1;
+  }
+  if (s->port_ <= 0)
+    return make_error("", fmt::format("--serve {}:{}", config.host, config.port),
+                      "cannot listen there (port in use, or not an address of this machine)");
+  s->http_thread_ = std::thread([srv = s->server_.get()] { srv->listen_after_bind(); });
+  // stop() must not race the listen loop's start: wait until it runs.
+  for (int i = 0; i < 500 && !svr.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  s->publisher_ = std::jthread([p = s.get()](std::stop_token st) { p->publisher_loop(st); });
+  return s;
+}
+
+Station::~Station() { stop(); }
+
+void Station::stop() {
+  if (stopped_.exchange(true)) return;
+  {
+    std::lock_guard lock(pub_mutex_);
+    stopping_ = true;
+  }
+  pub_cv_.notify_all();
+  if (server_) {
+    while (http_thread_.joinable() && !server_->is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    server_->stop();
+  }
+  if (http_thread_.joinable()) http_thread_.join();
+  if (publisher_.joinable()) {
+    publisher_.request_stop();
+    slot_cv_.notify_all();
+    publisher_.join();
+  }
+}
+
+std::string Station::url() const {
+  const bool v6 = config_.host.find(':') != std::string::npos;
+  return fmt::format("http://{}{}{}:{}/", v6 ? "[" : "", config_.host, v6 ? "]" : "", port_);
+}
+
+std::uint64_t Station::published() const {
+  std::lock_guard lock(pub_mutex_);
+  return pub_.seq;
+}
+
+void Station::setup_routes() {
+  auto& svr = *server_;
+  const size_t threads = static_cast<size_t>(config_.max_stream_clients) + 8;
+  svr.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  // SO_REUSEADDR only: httplib's default also sets SO_REUSEPORT, which lets a second process
+  // listen on the same port unnoticed (and share our clients).
+  svr.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
+  svr.set_payload_max_length(64 * 1024);
+  svr.set_read_timeout(5, 0);
+  svr.set_write_timeout(5, 0);
+  svr.set_keep_alive_max_count(100);
+  svr.set_default_headers({{"X-Content-Type-Options", "nosniff"},
+                           {"Referrer-Policy", "no-referrer"},
+                           {"X-Frame-Options", "DENY"},
+                           {"Cache-Control", "no-store"}});
+  // Refused before any route: paths that try to leave the root, whatever their encoding (the
+  // path is already percent-decoded here), and absurdly long ones.
+  svr.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+    const std::string& p = req.path;
+    if (p.empty() || p.front() != '/' || p.size() > 512 || p.find("..") != std::string::npos ||
+        p.find('\\') != std::string::npos || p.find('\0') != std::string::npos || p.find("//") != std::string::npos) {
+      res.status = 400;
+      res.set_content("bad path\n", "text/plain");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+
+  svr.Get("/api/state", [this](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard lock(pub_mutex_);
+    res.set_content(pub_.state, "application/json");
+  });
+  svr.Get("/api/map", [this](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard lock(pub_mutex_);
+    res.set_content(pub_.map, "application/json");
+  });
+  svr.Get("/api/frame.jpg", [this](const httplib::Request&, httplib::Response& res) {
+    std::lock_guard lock(pub_mutex_);
+    if (pub_.jpeg.empty()) {
+      res.status = 404;
+      res.set_content("no frame yet\n", "text/plain");
+      return;
+    }
+    res.set_content(pub_.jpeg, "image/jpeg");
+  });
+  svr.Get("/api/events", [this](const httplib::Request&, httplib::Response& res) {
+    {
+      std::lock_guard lock(pub_mutex_);
+      if (stream_clients_ >= config_.max_stream_clients || stopping_) {
+        res.status = 503;
+        res.set_content("too many viewers\n", "text/plain");
+        return;
+      }
+      ++stream_clients_;
+    }
+    const auto period = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(1.0 / config_.publish_hz));
+    auto last = std::make_shared<std::uint64_t>(~std::uint64_t{0});
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, last, period](size_t, httplib::DataSink& sink) {
+          std::string msg;
+          {
+            std::unique_lock lock(pub_mutex_);
+            pub_cv_.wait_for(lock, std::chrono::seconds(1), [&] { return stopping_ || pub_.seq != *last; });
+            if (stopping_) {
+              lock.unlock();
+              sink.done();
+              return true;
+            }
+            if (pub_.seq != *last) {
+              *last = pub_.seq;
+              msg = "event: state\ndata: " + pub_.state + "\n\n";
+            } else {
+              msg = ": keep-alive\n\n";
+            }
+          }
+          if (!sink.write(msg.data(), msg.size())) return false;
+          // At most publish_hz states per client: the newest one is taken at the next call.
+          std::unique_lock lock(pub_mutex_);
+          pub_cv_.wait_for(lock, period, [&] { return stopping_; });
+          return true;
+        },
+        [this](bool) {
+          std::lock_guard lock(pub_mutex_);
+          --stream_clients_;
+        });
+  });
+  svr.Post("/api/control", [this](const httplib::Request& req, httplib::Response& res) {
+    nlohmann::json body;
+    try {
+      body = nlohmann::json::parse(req.body);
+    } catch (const nlohmann::json::exception&) {
+      return json_error(res, 400, "the body is not JSON; expected {\"action\": \"pause\"|\"resume\"|\"step\"|\"speed\"}");
+    }
+    if (!body.is_object() || !body.contains("action") || !body["action"].is_string())
+      return json_error(res, 400, "expected {\"action\": \"pause\"|\"resume\"|\"step\"|\"speed\", \"value\": number}");
+    const std::string action = body["action"];
+    Result<PlaybackState> r = Error{"unknown action"};
+    if (action == "pause") {
+      r = playback_.pause();
+    } else if (action == "resume") {
+      r = playback_.resume();
+    } else if (action == "step") {
+      r = playback_.step();
+    } else if (action == "speed") {
+      if (!body.contains("value") || !body["value"].is_number())
+        return json_error(res, 400, "speed: expected a number \"value\" (x real time, 0 = as fast as possible)");
+      r = playback_.set_speed(body["value"].get<double>());
+    } else {
+      return json_error(res, 400, "unknown action '" + action + "'; expected pause, resume, step or speed");
+    }
+    if (!r) return json_error(res, playback_.state().live ? 409 : 400, r.error().message);
+    republish();
+    res.set_content(nlohmann::json{{"paused", r->paused}, {"speed", r->speed}}.dump(), "application/json");
+  });
+  // The page: regular files under the web root with a known type, nothing else.
+  svr.Get(R"(/.*)", [this](const httplib::Request& req, httplib::Response& res) {
+    std::string rel = req.path.substr(1);
+    if (rel.empty()) rel = "index.html";
+    std::error_code ec;
+    const auto p = std::filesystem::weakly_canonical(web_root_ / rel, ec);
+    const char* type = content_type(p);
+    if (ec || !type || !inside(web_root_, p) || !std::filesystem::is_regular_file(p, ec)) {
+      res.status = 404;
+      res.set_content("not found\n", "text/plain");
+      return;
+    }
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream data;
+    data << in.rdbuf();
+    res.set_header("Cache-Control", "no-cache");
+    res.set_content(data.str(), type);
+  });
+}
+
+void Station::begin_frame() { frame_start_ = Clock::now(); }
+
+void Station::on_perception(const perception::PerceptionFrame& frame) { pending_perception_ = frame; }
+
+void Station::on_frame(const tracking::FrameResult& result, const map::FrameFeatures& features) {
+  const auto now = Clock::now();
+  recent_frames_.push_back(now);
+  std::erase_if(recent_frames_, [&](const Clock::time_point& t) { return now - t > std::chrono::seconds(1); });
+  const double fps = recent_frames_.size() > 1
+                         ? (recent_frames_.size() - 1) / std::max(1e-6, std::chrono::duration<double>(now - recent_frames_.front()).count())
+                         : 0.0;
+  const auto period = std::chrono::duration<double>(1.0 / config_.publish_hz);
+  const bool due = last_capture_ == Clock::time_point{} || now - last_capture_ >= period;
+  std::optional<std::pair<double, Vec3>> position;
+  if (result.T_c_w) position.emplace(result.t, result.T_c_w->inverse().translation());
+  if (!due) {
+    if (position) {
+      std::lock_guard lock(slot_mutex_);
+      slot_.trajectory.push_back(*position);
+    }
+    pending_perception_.reset();
+    return;
+  }
+  last_capture_ = now;
+  FrameCapture cap;
+  cap.result = result;
+  cap.perception = std::move(pending_perception_);
+  pending_perception_.reset();
+  cap.tracking_ms = tracking_ms_;
+  const auto snap = system_.map_snapshot();
+  cap.keyframes = static_cast<int>(snap->keyframes.size());
+  cap.map_points = static_cast<int>(snap->points.size());
+  cap.map_version = snap->version;
+  cap.distance_mode = system_.config().perception.warning.distance;
+  cv::Mat image = features.pyramid.empty() ? cv::Mat() : features.pyramid.level(0).clone();
+  {
+    std::lock_guard lock(slot_mutex_);
+    if (position) slot_.trajectory.push_back(*position);
+    slot_.capture = std::move(cap);
+    slot_.image = std::move(image);
+    slot_.frame_start = frame_start_ == Clock::time_point{} ? now : frame_start_;
+    slot_.fps = fps;
+    slot_.fresh = true;
+  }
+  slot_cv_.notify_all();
+}
+
+void Station::set_finished() {
+  {
+    std::lock_guard lock(slot_mutex_);
+    slot_.finished = true;
+    slot_.fresh = true;
+  }
+  slot_cv_.notify_all();
+}
+
+void Station::republish() {
+  {
+    std::lock_guard lock(slot_mutex_);
+    slot_.republish = true;
+  }
+  slot_cv_.notify_all();
+}
+
+void Station::publisher_loop(std::stop_token stop) {
+  std::optional<FrameCapture> last;
+  Clock::time_point last_frame_start{};
+  double last_fps = 0.0;
+  std::vector<int> jpeg_params = {cv::IMWRITE_JPEG_QUALITY, config_.jpeg_quality};
+  while (!stop.stop_requested()) {
+    bool fresh = false, finished = false;
+    cv::Mat image;
+    std::vector<std::pair<double, Vec3>> trajectory;
+    {
+      std::unique_lock lock(slot_mutex_);
+      slot_cv_.wait(lock, stop, [&] { return slot_.fresh || slot_.republish; });
+      if (stop.stop_requested()) break;
+      fresh = slot_.fresh;
+      finished = slot_.finished;
+      slot_.fresh = slot_.republish = false;
+      if (fresh && slot_.capture.result.index >= 0 && (!last || last->result.index != slot_.capture.result.index || finished)) {
+        last = slot_.capture;
+        image = std::move(slot_.image);
+        last_frame_start = slot_.frame_start;
+        last_fps = slot_.fps;
+      }
+      if (finished) last_fps = 0.0;
+    }
+    StationTelemetry tel;
+    tel.fps = last_fps;
+    tel.finished = finished;
+    tel.latency_ms = last ? std::chrono::duration<double, std::milli>(Clock::now() - last_frame_start).count() : 0.0;
+    std::string jpeg;
+    if (!image.empty()) {
+      std::vector<uchar> buf;
+      if (cv::imencode(".jpg", image, buf, jpeg_params)) jpeg.assign(buf.begin(), buf.end());
+    }
+    // The map, when it changed and at most map_hz times a second (always at the end).
+    std::string map_doc;
+    const auto snap = system_.map_snapshot();
+    const auto now = Clock::now();
+    std::uint64_t map_version = 0;
+    {
+      std::lock_guard lock(pub_mutex_);
+      map_version = pub_.map_version;
+    }
+    if ((snap->version != map_version || finished) &&
+        (finished || now - last_map_ >= std::chrono::duration<double>(1.0 / config_.map_hz))) {
+      {
+        std::lock_guard lock(slot_mutex_);
+        trajectory = slot_.trajectory;
+      }
+      map_doc = map_json(*snap, trajectory).dump();
+      last_map_ = now;
+    }
+    std::string state;
+    {
+      std::lock_guard lock(pub_mutex_);
+      tel.seq = pub_.seq + 1;
+    }
+    if (last) {
+      state = state_json(*last, system_.camera(), playback_.state(), tel).dump();
+    } else {
+      auto j = nlohmann::json::parse(kInitialState);
+      const auto pb = playback_.state();
+      j["seq"] = tel.seq;
+      j["paused"] = pb.paused;
+      j["speed"] = pb.speed;
+      j["live"] = pb.live;
+      j["finished"] = finished;
+      state = j.dump();
+    }
+    {
+      std::lock_guard lock(pub_mutex_);
+      pub_.seq = tel.seq;
+      pub_.state = std::move(state);
+      if (!jpeg.empty()) pub_.jpeg = std::move(jpeg);
+      if (!map_doc.empty()) {
+        pub_.map = std::move(map_doc);
+        pub_.map_version = snap->version;
+      }
+    }
+    pub_cv_.notify_all();
+    // A map that changed after the last rate-limited build is picked up at the next wake-up;
+    // make sure there is one while frames keep coming (they do) or at the end (finished).
+  }
+}
+
+}  // namespace aeroptam::station
