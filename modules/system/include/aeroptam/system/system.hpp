@@ -54,6 +54,9 @@ class System {
   static Result<std::unique_ptr<System>> create(const Camera& camera, const SystemConfig& config);
   ~System();
 
+  /// Threaded mode: blocks until the mapper has taken in every queued keyframe (what
+  /// pace_to_mapper does before each frame). No-op in deterministic mode.
+  void wait_for_mapper() { mapper_->wait_until_drained(); }
   /// Tracks one 8-bit grey frame (the camera's size) with timestamp t (s).
   tracking::FrameResult process(const cv::Mat& grey, double t);
   /// End of stream: lets the mapper finish (final bundle adjustment) and ends active warnings

@@ -1,0 +1,125 @@
+// Time per frame of the tracker (System::process: pyramid, FAST, projection, patch search,
+// pose update, perception), with the mapper on its own thread as in a live run. Before each timed
+// frame the benchmark waits for the mapper to take in queued keyframes (outside the timing), so
+// every frame is tracked against the map a real-time mapper would have and the two cores do not
+// compete inside the measurement.
+//
+//   BM_TrackSequence/tum_fr1_xyz_37:   640x480 real sequence of ../shared/data (skipped if absent)
+//   BM_TrackSequence/sim_survey_640x480: simulated meeting-room survey, 240 frames, 640x480
+//   BM_TrackSequence/sim_survey_640x360: the same at the AR.Drone's 640x360
+// Counters: median_ms, p95_ms, max_ms of the per-frame times (manual time = their sum per pass),
+// tracked = fraction of frames with a pose.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "aeroptam/io/frame_source.hpp"
+#include "aeroptam/sim/sequence.hpp"
+#include "aeroptam/system/system.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace aeroptam;
+
+struct Loaded {
+  Camera camera = *Camera::create(1, 1, PinholeParams{1, 1, 0, 0});
+  std::vector<std::pair<double, cv::Mat>> frames;
+  std::string error;
+};
+
+Loaded load(const fs::path& dir) {
+  Loaded out;
+  auto in = io::open_input(dir.string(), std::nullopt);
+  if (!in) {
+    out.error = in.error().message;
+    return out;
+  }
+  out.camera = in->calibration->camera;
+  while (true) {
+    auto f = in->source->next();
+    if (!f || !f->has_value()) break;
+    out.frames.emplace_back((*f)->t_s, (*f)->grey.clone());
+  }
+  return out;
+}
+
+fs::path render_survey(int w, int h) {
+  const fs::path dir = fs::temp_directory_path() / ("aeroptam_bench_survey_" + std::to_string(w) + "x" + std::to_string(h));
+  if (fs::exists(dir / "frames.txt")) return dir;
+  auto scene = sim::load_builtin_scene("meeting-room");
+  auto flight = sim::make_flight("survey", *scene, 1);
+  auto cam = sim::default_camera("radtan", w, h);
+  sim::SequenceOptions opt;
+  opt.max_frames = 240;
+  const fs::path tmp = dir.string() + ".tmp";
+  fs::remove_all(tmp);
+  if (!sim::write_sequence(*scene, *flight, *cam, opt, tmp)) return {};
+  fs::rename(tmp, dir);
+  return dir;
+}
+
+void run(benchmark::State& state, const Loaded& seq) {
+  if (!seq.error.empty() || seq.frames.empty()) {
+    state.SkipWithError(seq.error.empty() ? "no frames" : seq.error.c_str());
+    return;
+  }
+  std::vector<double> ms;
+  int tracked = 0, frames = 0;
+  for (auto _ : state) {
+    system::SystemConfig cfg;
+    cfg.deterministic = false;
+    auto sys = system::System::create(seq.camera, cfg);
+    double total = 0;
+    for (const auto& [t, img] : seq.frames) {
+      (*sys)->wait_for_mapper();
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = (*sys)->process(img, t);
+      const double d = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      total += d;
+      ms.push_back(d);
+      tracked += r.T_c_w ? 1 : 0;
+      ++frames;
+    }
+    (*sys)->finish();
+    state.SetIterationTime(total / 1000.0);
+  }
+  std::sort(ms.begin(), ms.end());
+  auto q = [&](double p) { return ms[static_cast<size_t>(p * static_cast<double>(ms.size() - 1))]; };
+  state.counters["median_ms"] = q(0.5);
+  state.counters["p95_ms"] = q(0.95);
+  state.counters["max_ms"] = ms.back();
+  state.counters["tracked"] = static_cast<double>(tracked) / std::max(frames, 1);
+  state.SetItemsProcessed(frames);
+}
+
+void BM_TrackTum(benchmark::State& state) {
+  static const Loaded seq = [] {
+    const fs::path dir = fs::path(AEROPTAM_DATA_DIR) / "tum_fr1_xyz_37";
+    if (!fs::exists(dir)) {
+      Loaded l;
+      l.error = dir.string() + " not found (real data folder absent)";
+      return l;
+    }
+    return load(dir);
+  }();
+  run(state, seq);
+}
+void BM_TrackSim480(benchmark::State& state) {
+  static const Loaded seq = load(render_survey(640, 480));
+  run(state, seq);
+}
+void BM_TrackSim360(benchmark::State& state) {
+  static const Loaded seq = load(render_survey(640, 360));
+  run(state, seq);
+}
+
+BENCHMARK(BM_TrackTum)->Name("BM_TrackSequence/tum_fr1_xyz_37")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_TrackSim480)->Name("BM_TrackSequence/sim_survey_640x480")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_TrackSim360)->Name("BM_TrackSequence/sim_survey_640x360")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+
+}  // namespace
+
+BENCHMARK_MAIN();
