@@ -230,7 +230,8 @@ json to_json(const PerceptionConfig& c) {
             {"distance", name_of(w.distance, kDistanceNames)},
             {"corridor", w.corridor},
             {"corridor_half_angle_deg", w.corridor_half_angle_deg},
-            {"require_closing", w.require_closing}}},
+            {"require_closing", w.require_closing},
+            {"tracking_lost_timeout_s", w.tracking_lost_timeout_s}}},
           {"scale",
            {{"metres_per_map_unit", c.scale.metres_per_map_unit},
             {"from_external_speed", c.scale.from_external_speed},
@@ -316,6 +317,7 @@ Result<PerceptionConfig> perception_config_from_json(const json& j, const std::s
     r.get("corridor", w.corridor);
     r.get("corridor_half_angle_deg", w.corridor_half_angle_deg);
     r.get("require_closing", w.require_closing);
+    r.get("tracking_lost_timeout_s", w.tracking_lost_timeout_s);
     r.finish();
   }
   {

@@ -54,6 +54,12 @@ void Perception::reset() {
 
 std::vector<WarningEvent> Perception::finish(double t, int64_t frame) { return warnings_.finish(t, frame); }
 
+std::vector<WarningEvent> Perception::untracked(double t, int64_t frame) {
+  const double timeout = config_.warning.tracking_lost_timeout_s;
+  if (timeout <= 0 || !last_t_ || t - *last_t_ < timeout) return {};
+  return warnings_.end_all(t, frame, "tracking-lost");
+}
+
 PerceptionFrame Perception::process(const PerceptionInput& input) {
   PerceptionFrame f;
   f.t = input.t;

@@ -17,6 +17,7 @@ Status WarningConfig::validate() const {
   if (!(hysteresis_s >= 0.0)) return field_error("hysteresis_s", "expected >= 0 seconds");
   if (start_frames < 1) return field_error("start_frames", "expected >= 1");
   if (clear_frames < 1) return field_error("clear_frames", "expected >= 1");
+  if (!(tracking_lost_timeout_s >= 0.0)) return field_error("tracking_lost_timeout_s", "expected >= 0 seconds (0 = keep warnings while lost)");
   if (!(corridor_half_angle_deg > 0.0 && corridor_half_angle_deg <= 180.0))
     return field_error("corridor_half_angle_deg", "expected in (0, 180]");
   return {};
@@ -142,11 +143,13 @@ WarningEvent WarningEngine::end_event(const State& st, double t, int64_t frame, 
   return ev;
 }
 
-std::vector<WarningEvent> WarningEngine::finish(double t, int64_t frame) {
+std::vector<WarningEvent> WarningEngine::finish(double t, int64_t frame) { return end_all(t, frame, "finish"); }
+
+std::vector<WarningEvent> WarningEngine::end_all(double t, int64_t frame, const char* reason) {
   std::vector<WarningEvent> out;
   for (auto& [id, st] : states_) {
     if (!st.active) continue;
-    out.push_back(end_event(st, t, frame, "finish"));
+    out.push_back(end_event(st, t, frame, reason));
   }
   states_.clear();
   return out;

@@ -225,3 +225,59 @@ TEST(WarningEngine, LostObstacleEndsAfterClearFramesAndStartFramesDelay) {
 
 }  // namespace
 }  // namespace aeroptam::perception
+
+namespace aeroptam::perception {
+namespace {
+
+TEST(WarningScene, TrackingLostEndsActiveWarningsAfterTheTimeout) {
+  // Approach a box at 1 m/s until the warning is on, then frames without a pose.
+  std::vector<Vec3> pts;
+  testing_scenes::box_points(Vec3(10, 0, 1), Vec3(0.3, 0.3, 0.4), 200, 1, pts);
+  PerceptionConfig cfg;
+  cfg.detector.kmeans.k_choice = KChoice::kFixed;
+  cfg.detector.kmeans.k_fixed = 1;
+  ASSERT_DOUBLE_EQ(cfg.warning.tracking_lost_timeout_s, 1.0);
+  Perception perception(cfg);
+  int i = 0;
+  bool active = false;
+  for (; i < 300 && !active; ++i) {
+    PerceptionInput in;
+    in.t = i / kFps;
+    in.frame_index = i;
+    in.points_w = pts;
+    in.T_w_c = testing_scenes::camera_looking_along_x(Vec3(in.t, 0, 1));
+    active = !perception.process(in).active_warnings.empty();
+  }
+  ASSERT_TRUE(active);
+  const double t_last = (i - 1) / kFps;
+  // Lost for less than the timeout: the warning stays.
+  EXPECT_TRUE(perception.untracked(t_last + 0.5, i).empty());
+  EXPECT_TRUE(perception.untracked(t_last + 0.99, i + 1).empty());
+  // At the timeout it ends, once, with its own reason.
+  const auto ends = perception.untracked(t_last + 1.0, i + 2);
+  ASSERT_EQ(ends.size(), 1u);
+  EXPECT_EQ(ends[0].kind, WarningEvent::Kind::kEnd);
+  EXPECT_EQ(ends[0].reason, "tracking-lost");
+  EXPECT_DOUBLE_EQ(ends[0].t, t_last + 1.0);
+  EXPECT_TRUE(perception.untracked(t_last + 1.5, i + 3).empty());
+  EXPECT_TRUE(perception.finish(t_last + 2.0, i + 4).empty());
+  // 0 keeps warnings while lost.
+  cfg.warning.tracking_lost_timeout_s = 0.0;
+  Perception keep(cfg);
+  for (int k = 0; k < i; ++k) {
+    PerceptionInput in;
+    in.t = k / kFps;
+    in.frame_index = k;
+    in.points_w = pts;
+    in.T_w_c = testing_scenes::camera_looking_along_x(Vec3(in.t, 0, 1));
+    (void)keep.process(in);
+  }
+  EXPECT_TRUE(keep.untracked(t_last + 100.0, i).empty());
+  EXPECT_EQ(keep.finish(t_last + 100.0, i + 1).size(), 1u);
+  PerceptionConfig bad;
+  bad.warning.tracking_lost_timeout_s = -1;
+  EXPECT_FALSE(bad.validate().ok());
+}
+
+}  // namespace
+}  // namespace aeroptam::perception

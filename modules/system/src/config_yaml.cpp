@@ -1,5 +1,6 @@
 #include "aeroptam/system/config_yaml.hpp"
 
+#include <charconv>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -8,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "aeroptam/fast/policy.hpp"
+#include "aeroptam/perception/json.hpp"
 
 namespace aeroptam::system {
 namespace {
@@ -170,6 +172,35 @@ void visit_fields(V& v, SystemConfig& c) {
   v.section("tracker", [&](auto& sub) { visit_fields(sub, c.tracker); });
   v.section("mapper", [&](auto& sub) { visit_fields(sub, c.mapper); });
   v.section("relocaliser", [&](auto& sub) { visit_fields(sub, c.relocaliser); });
+  v.perception("perception", c.perception);
+}
+
+// YAML scalars carry no type: true/false are booleans, whole numbers integers, other numbers
+// doubles, the rest strings (the JSON reader then checks each field's type).
+nlohmann::json yaml_to_json(const YAML::Node& n) {
+  if (n.IsMap()) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& kv : n) j[kv.first.as<std::string>()] = yaml_to_json(kv.second);
+    return j;
+  }
+  if (n.IsSequence()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& v : n) j.push_back(yaml_to_json(v));
+    return j;
+  }
+  if (!n.IsScalar()) return nullptr;
+  const std::string text = n.Scalar();
+  if (text == "true") return true;
+  if (text == "false") return false;
+  if (n.Tag() != "!") {  // unquoted: may be a number
+    long long i = 0;
+    auto [pi, ei] = std::from_chars(text.data(), text.data() + text.size(), i);
+    if (ei == std::errc() && pi == text.data() + text.size()) return i;
+    double d = 0;
+    auto [pd, ed] = std::from_chars(text.data(), text.data() + text.size(), d);
+    if (ed == std::errc() && pd == text.data() + text.size()) return d;
+  }
+  return text;
 }
 
 // ---------------------------------------------------------------------------------- reader
@@ -221,6 +252,22 @@ struct Reader {
     sub.check_unknown();
     if (sub.error) error = sub.error;
   }
+  // The perception section goes through perception's own JSON mapping (one list of field names).
+  void perception(const std::string& key, perception::PerceptionConfig& field) {
+    known.insert(key);
+    if (error || !node[key]) return;
+    const YAML::Node n = node[key];
+    if (!n.IsMap()) {
+      error = make_error(file, where(n, key), "expected a mapping of settings");
+      return;
+    }
+    auto r = perception::perception_config_from_json(yaml_to_json(n), file);
+    if (!r) {
+      error = r.error();
+      return;
+    }
+    field = *r;
+  }
   void check_unknown() {
     if (error) return;
     for (const auto& kv : node) {
@@ -263,6 +310,34 @@ struct Writer {
     out << YAML::Key << key << YAML::Value << YAML::BeginMap;
     f(*this);
     out << YAML::EndMap;
+  }
+  void perception(const std::string& key, perception::PerceptionConfig& field) {
+    out << YAML::Key << key << YAML::Value;
+    emit_json(perception::to_json(field));
+  }
+  void emit_json(const nlohmann::json& j) {
+    if (j.is_object()) {
+      out << YAML::BeginMap;
+      for (const auto& [k, v] : j.items()) {
+        out << YAML::Key << k << YAML::Value;
+        emit_json(v);
+      }
+      out << YAML::EndMap;
+    } else if (j.is_array()) {
+      out << YAML::Flow << YAML::BeginSeq;
+      for (const auto& v : j) emit_json(v);
+      out << YAML::EndSeq;
+    } else if (j.is_boolean()) {
+      out << j.get<bool>();
+    } else if (j.is_number_integer()) {
+      out << j.get<long long>();
+    } else if (j.is_number()) {
+      out << j.get<double>();
+    } else if (j.is_string()) {
+      out << j.get<std::string>();
+    } else {
+      out << YAML::Null;
+    }
   }
 };
 

@@ -60,6 +60,17 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
     in.point_ids = perception_ids_;
     in.map_version = snap->version;
     last_perception_ = perception_->process(in);
+  } else if (perception_) {
+    auto events = perception_->untracked(t, result.index);
+    if (!events.empty()) {
+      perception::PerceptionFrame pf;
+      pf.tracked = false;
+      pf.t = t;
+      pf.frame_index = result.index;
+      pf.detector = std::string(perception_->detector().name());
+      pf.events = std::move(events);
+      last_perception_ = std::move(pf);
+    }
   }
   for (auto* o : observers_) {
     if (last_perception_) o->on_perception(*last_perception_);

@@ -70,3 +70,42 @@ TEST(ConfigYaml, FastPolicyByNameAndPerLevelLists) {
 }
 }  // namespace
 }  // namespace aeroptam::system
+
+namespace aeroptam::system {
+namespace {
+
+TEST(ConfigYaml, PerceptionSectionRoundTripsAndNamesBadFields) {
+  SystemConfig c;
+  c.perception.detector.kmeans.clu_thresh = 25;
+  c.perception.warning.warning_factor_s = 2.5;
+  c.perception.warning.distance = perception::DistanceMode::kNearest;
+  c.perception.warning.tracking_lost_timeout_s = 0.0;
+  const std::string text = dump_system_config(c);
+  EXPECT_NE(text.find("perception:"), std::string::npos);
+  auto back = parse_system_config(text, "p.yaml");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(dump_system_config(*back), text);
+  EXPECT_EQ(back->perception.detector.kmeans.clu_thresh, 25);
+  EXPECT_DOUBLE_EQ(back->perception.warning.warning_factor_s, 2.5);
+  EXPECT_EQ(back->perception.warning.distance, perception::DistanceMode::kNearest);
+  EXPECT_DOUBLE_EQ(back->perception.warning.tracking_lost_timeout_s, 0.0);
+  // A subset keeps the other defaults.
+  auto subset = parse_system_config("perception:\n  warning:\n    warning_factor_s: 4\n", "s.yaml");
+  ASSERT_TRUE(subset.ok()) << subset.error().message;
+  EXPECT_DOUBLE_EQ(subset->perception.warning.warning_factor_s, 4.0);
+  EXPECT_EQ(subset->perception.detector.kmeans.clu_thresh, perception::PerceptionConfig{}.detector.kmeans.clu_thresh);
+  // Bad fields are named.
+  auto unknown = parse_system_config("perception:\n  warning:\n    factor: 4\n", "u.yaml");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("u.yaml"), std::string::npos) << unknown.error().message;
+  EXPECT_NE(unknown.error().message.find("factor"), std::string::npos) << unknown.error().message;
+  auto type = parse_system_config("perception:\n  warning:\n    warning_factor_s: soon\n", "t.yaml");
+  ASSERT_FALSE(type.ok());
+  EXPECT_NE(type.error().message.find("warning_factor_s"), std::string::npos) << type.error().message;
+  auto invalid = parse_system_config("perception:\n  warning:\n    warning_factor_s: -1\n", "v.yaml");
+  ASSERT_FALSE(invalid.ok());
+  EXPECT_NE(invalid.error().message.find("warning_factor_s"), std::string::npos) << invalid.error().message;
+}
+
+}  // namespace
+}  // namespace aeroptam::system

@@ -58,6 +58,8 @@ struct PerceptionConfig {
 
 /// Result of one frame.
 struct PerceptionFrame {
+  /// False for the frame without a pose that only carries "tracking-lost" end events.
+  bool tracked = true;
   double t = 0.0;
   int64_t frame_index = -1;
   std::string detector;          ///< detector name
@@ -85,6 +87,9 @@ class Perception {
   PerceptionFrame process(const PerceptionInput& input);
   /// Ends active warnings (reason "finish") at the end of a run.
   std::vector<WarningEvent> finish(double t, int64_t frame);
+  /// A frame without a pose (tracking lost or not initialised) at time t: once nothing was tracked
+  /// for warning.tracking_lost_timeout_s, ends the active warnings (reason "tracking-lost").
+  std::vector<WarningEvent> untracked(double t, int64_t frame);
   /// Forgets everything carried across frames (map reset / new world frame).
   void reset();
 

@@ -54,6 +54,11 @@ struct WarningConfig {
   /// Warn only while the drone closes in on the obstacle (closing speed > 0). Off by default:
   /// the paper's rule ignores the direction of motion (corridor mode is the usual remedy).
   bool require_closing = false;
+  /// Active warnings end (reason "tracking-lost") once no frame has been tracked for this long,
+  /// s: without a pose there is no distance to show, and a warning frozen at its last value
+  /// would stay up for the rest of the flight. The station still shows "lost" loudly.
+  /// 0 = keep warnings while lost (until tracking returns or the run ends).
+  double tracking_lost_timeout_s = 1.0;
   Status validate() const;
 };
 
@@ -77,7 +82,7 @@ struct WarningEvent {
   double warning_thresh = 0.0;       ///< warning_factor_s x speed, map units
   double lead_time = 0.0;            ///< predicted TTC at the start, s (+inf when not closing)
   double min_distance = 0.0;         ///< smallest rule distance during the warning (end events)
-  std::string reason;                ///< end: "clear", "lost", "finish"; start: "threshold"
+  std::string reason;                ///< end: "clear", "lost" (obstacle gone), "tracking-lost", "finish"; start: "threshold"
   double metres_per_map_unit = 0.0;  ///< 0 when unknown
 };
 
@@ -91,6 +96,8 @@ class WarningEngine {
                                    double metres_per_map_unit = 0.0);
   /// Ends every active warning (reason "finish"), e.g. at the end of a run.
   std::vector<WarningEvent> finish(double t, int64_t frame);
+  /// Ends every active warning with `reason` ("finish", "tracking-lost").
+  std::vector<WarningEvent> end_all(double t, int64_t frame, const char* reason);
   void reset();
   /// Ids with an active warning, ascending.
   std::vector<int> active_ids() const;
