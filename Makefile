@@ -5,10 +5,14 @@
 #                where ../shared/data exists).
 # Also: make build, make test-asan (ASan + UBSan), make test-tsan, make bench, make clean.
 JOBS ?= 2
-.PHONY: deps build demo test test-asan test-tsan bench clean
+.PHONY: deps deps-browser build demo test test-asan test-tsan bench clean
 
 deps:
 	@scripts/install-deps.sh
+
+# The tests also need Debian's chromium (the ground station's browser test).
+deps-browser:
+	@scripts/install-deps.sh --browser
 
 build: deps
 	@cmake --preset release >/dev/null
@@ -17,18 +21,18 @@ build: deps
 demo: build
 	@scripts/demo.sh
 
-test: build
+test: deps-browser build
 	@ctest --preset release -j$(JOBS)
 
-test-asan: deps
+test-asan: deps-browser
 	@cmake --preset asan >/dev/null
 	@cmake --build --preset asan -j$(JOBS)
 	@ctest --preset asan -j$(JOBS)
 
 # ThreadSanitizer on the code that runs threads: the mapper thread (threaded System runs) and the
 # prefetching frame source. Only those test binaries are built, to keep CI within its time.
-TSAN_TARGETS = aeroptam_integration_tests aeroptam_io_tests
-TSAN_TESTS = SystemSim\.Threaded|PrefetchingSource
+TSAN_TARGETS = aeroptam_integration_tests aeroptam_io_tests aeroptam_station_tests
+TSAN_TESTS = SystemSim\.Threaded|PrefetchingSource|StationServer|Playback
 test-tsan: deps
 	@cmake --preset tsan >/dev/null
 	@cmake --build --preset tsan -j$(JOBS) --target $(TSAN_TARGETS)

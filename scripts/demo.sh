@@ -14,17 +14,9 @@ if [[ ! -f "$cache/frames.txt" ]]; then
   mv "$cache.tmp" "$cache"
 fi
 mkdir -p "$out"
-if "$bin" run --help >/dev/null 2>&1; then
-  "$bin" run "$cache" --out "$out"
-  "$bin" eval "$out/trajectory.txt" "$cache/groundtruth.txt" --plot "$out/trajectory_top.svg"
-  echo "demo: outputs in $out (trajectory.txt, frames.csv, map.ply, obstacles.jsonl, warnings.jsonl, run.json)"
-  echo "demo: top view of estimate vs ground truth: $out/trajectory_top.svg"
-  if [[ -f "$out/report.html" ]]; then
-    echo "demo: report $out/report.html"
-  else
-    echo "demo: no report.html yet (the ground-station report is not built)"
-  fi
-else
-  "$bin" info "$cache"
-  echo "demo: the SLAM core ('aeroptam run') is not built yet: only the simulated sequence was produced ($cache)."
-fi
+"$bin" run "$cache" --out "$out"
+"$bin" eval "$out/trajectory.txt" "$cache/groundtruth.txt" --plot "$out/trajectory_top.svg"
+echo "demo: outputs in $out (trajectory.txt, frames.csv, map.ply, obstacles.jsonl, warnings.jsonl, run.json)"
+echo "demo: top view of estimate vs ground truth: $out/trajectory_top.svg"
+echo "demo: report (open in a browser): $(realpath "$out/report.html")"
+echo "demo: live ground station: $bin run $cache --out $out --serve   (then open http://127.0.0.1:8080/)"

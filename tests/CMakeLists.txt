@@ -27,3 +27,12 @@ if(integration_tests)
     DEPS aeroptam::io aeroptam::eval aeroptam::sim aeroptam::system aeroptam_opencv LABELS "integration")
   add_dependencies(aeroptam_integration_tests aeroptam)
 endif()
+
+# The ground station in a real browser: Playwright (playwright-core from npm) drives Debian's
+# chromium against `aeroptam run --serve` on a short simulated approach flight. Skips (77) with a
+# message when /usr/bin/chromium is missing (`make test` installs it).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/web/run_station_test.sh)
+  add_test(NAME station.browser
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web/run_station_test.sh $<TARGET_FILE:aeroptam> ${CMAKE_CURRENT_BINARY_DIR}/station_browser)
+  set_tests_properties(station.browser PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77 TIMEOUT 400)
+endif()

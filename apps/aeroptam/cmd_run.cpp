@@ -12,10 +12,19 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
+#include <cmath>
+#include <optional>
+#include <thread>
+
+#include "aeroptam/eval/trajectory_eval.hpp"
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/io/sinks.hpp"
 #include "aeroptam/perception/json.hpp"
 #include "aeroptam/system/config_yaml.hpp"
+#include "aeroptam/report/report.hpp"
+#include "aeroptam/station/station.hpp"
 #include "aeroptam/system/system.hpp"
 #include "commands.hpp"
 
@@ -32,7 +41,30 @@ struct RunArgs {
   long max_frames = 0;
   double rate = 0;
   bool quiet = false;
+  // Ground station.
+  std::optional<std::string> serve;  // HOST:PORT, "" for the default
+  bool allow_remote = false;
+  std::string web_root;
+  std::optional<double> speed;
 };
+
+// SIGINT / SIGTERM: the run stops at the next frame and writes everything (a second signal ends
+// the process at once). A lock-free atomic flag is all a signal handler may touch.
+std::atomic<bool> g_interrupted{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+extern "C" void on_signal(int sig) {
+  if (g_interrupted) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_interrupted = true;
+}
+
+const char* ttc_text(double ttc, std::string& buf) {
+  buf = std::isfinite(ttc) ? fmt::format("{:.1f}", ttc) : "inf";
+  return buf.c_str();
+}
 
 int fail(const std::string& msg) {
   std::fprintf(stderr, "aeroptam: error: %s\n", msg.c_str());
@@ -98,8 +130,47 @@ int run(const RunArgs& a) {
     return fail(a.input + ": no calibration found next to the input; expected calib.yaml or sensor.yaml, or --calib FILE");
   }
   const Camera camera = opened->calibration->camera;
+  const bool live = opened->source->kind() == io::SourceKind::kCamera || opened->source->kind() == io::SourceKind::kStream;
+  if (a.pace && live) return fail("--pace: a live camera cannot wait for the mapper; use it with recordings");
   auto sys = system::System::create(camera, cfg);
   if (!sys) return fail(sys.error().message);
+
+  // Ground station (--serve): recorded input plays at --speed x real time (default 1 when serving).
+  std::unique_ptr<station::Playback> playback;
+  std::unique_ptr<station::Station> gcs;
+  if (a.serve) {
+    station::StationConfig sc;
+    if (auto st = station::parse_listen_address(*a.serve, sc); !st) return fail(st.error().message);
+    sc.allow_remote = a.allow_remote;
+    if (!a.web_root.empty()) {
+      sc.web_root = a.web_root;
+    } else {
+      auto root = station::default_web_root();
+      if (!root) return fail(root.error().message);
+      sc.web_root = *root;
+    }
+    const double speed = a.speed.value_or(1.0);
+    if (!(std::isfinite(speed) && speed >= 0 && speed <= 100)) return fail(fmt::format("--speed {}: expected 0..100 (x real time, 0 = as fast as possible)", speed));
+    playback = std::make_unique<station::Playback>(speed, live);
+    auto started = station::Station::start(sc, **sys, *playback);
+    if (!started) return fail(started.error().message);
+    gcs = std::move(*started);
+    (*sys)->add_observer(gcs.get());
+    std::fprintf(stderr, "aeroptam: ground station at %s\n", gcs->url().c_str());
+  } else if (a.speed) {
+    if (!(std::isfinite(*a.speed) && *a.speed >= 0 && *a.speed <= 100)) return fail(fmt::format("--speed {}: expected 0..100 (x real time, 0 = as fast as possible)", *a.speed));
+    if (*a.speed > 0) playback = std::make_unique<station::Playback>(*a.speed, live);
+  }
+  g_interrupted = false;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  // Wakes a paced or paused playback when a signal arrives.
+  std::jthread signal_watch([&playback](std::stop_token st) {
+    while (!st.stop_requested()) {
+      if (g_interrupted && playback) playback->stop();
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
 
   const std::filesystem::path out(a.out);
   std::error_code ec;
@@ -125,16 +196,29 @@ int run(const RunArgs& a) {
   auto warnings_jsonl = io::JsonlWriter::open(out / "warnings.jsonl");
   if (!warnings_jsonl) return fail(warnings_jsonl.error().message);
   int warnings_started = 0;
+  report::ReportInput rep;
   auto write_warning = [&](const perception::WarningEvent& ev) {
     if (auto st = (*warnings_jsonl)->write(perception::warning_line(ev)); !st) error = st.error().message;
+    if (ev.kind == perception::WarningEvent::Kind::kEnd) {
+      report::WarningSpan w;
+      w.obstacle_id = ev.obstacle_id;
+      w.t_start = ev.t_start;
+      w.t_end = ev.t;
+      w.lead_time = ev.lead_time;
+      w.min_distance = ev.min_distance;
+      w.end_reason = ev.reason;
+      rep.warnings.push_back(w);
+    }
     if (ev.kind == perception::WarningEvent::Kind::kStart) {
       ++warnings_started;
+
       if (!a.quiet) {
         // Highlighted on a terminal: the operator must not miss it.
         const char* on = isatty(STDERR_FILENO) ? "\033[1;97;41m" : "";
         const char* off = isatty(STDERR_FILENO) ? "\033[0m" : "";
-        std::fprintf(stderr, "\n%sWARNING obstacle %d at %.2f map units, TTC %.1f s (t = %.2f s)%s\n", on,
-                     ev.obstacle_id, ev.distance, ev.ttc, ev.t, off);
+        std::string ttc;
+        std::fprintf(stderr, "\n%sWARNING obstacle %d at %.2f map units, TTC %s s (t = %.2f s)%s\n", on,
+                     ev.obstacle_id, ev.distance, ttc_text(ev.ttc, ttc), ev.t, off);
       }
     }
   };
@@ -147,7 +231,13 @@ int run(const RunArgs& a) {
   std::string last_message;
   const auto total = (*opened).source->size_hint();
   auto& source = *opened->source;
+  std::vector<io::StampedPose> estimate;
+  bool interrupted = false;
   while (a.max_frames <= 0 || frames < a.max_frames) {
+    if (g_interrupted) {
+      interrupted = true;
+      break;
+    }
     auto next = source.next();
     if (!next) {
       error = next.error().message;
@@ -155,9 +245,34 @@ int run(const RunArgs& a) {
     }
     if (!next->has_value()) break;
     const io::Frame& frame = **next;
+    if (playback && !playback->wait_turn(frame.t_s)) {
+      interrupted = true;
+      break;
+    }
+    if (gcs) gcs->begin_frame();
     const auto t0 = std::chrono::steady_clock::now();
     const auto r = (*sys)->process(frame.grey, frame.t_s);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (gcs) gcs->set_tracking_ms(ms);
+    {
+      report::FrameRow row;
+      row.t = frame.t_s;
+      row.status = tracking::to_string(r.status);
+      row.tracking_ms = ms;
+      for (size_t l = 0; l < report::kLevels; ++l) {
+        row.corners[l] = r.corners[l];
+        row.found[l] = r.found[l];
+      }
+      if (const auto& pf = (*sys)->last_perception()) {
+        for (const auto& o : pf->obstacles) {
+          const double d = perception::rule_distance(o, cfg.perception.warning.distance);
+          if (std::isfinite(d) && (!row.nearest_obstacle || d < *row.nearest_obstacle)) row.nearest_obstacle = d;
+        }
+        row.warning = !pf->active_warnings.empty();
+      }
+      rep.frames.push_back(std::move(row));
+    }
+    if (r.T_c_w) estimate.push_back({frame.t_s, r.T_c_w->inverse()});
     ++frames;
     tracking_ms.push_back(ms);
     if (r.T_c_w) {
@@ -170,7 +285,9 @@ int run(const RunArgs& a) {
     }
     if (!r.message.empty()) last_message = r.message;
     if (const auto& pf = (*sys)->last_perception()) {
-      if (auto st = (*obstacles_jsonl)->write(perception::obstacles_line(*pf)); !st) {
+      if (!pf->tracked) {
+        // No obstacles line for a frame without a pose; only its "tracking-lost" events.
+      } else if (auto st = (*obstacles_jsonl)->write(perception::obstacles_line(*pf)); !st) {
         error = st.error().message;
         break;
       }
@@ -200,6 +317,7 @@ int run(const RunArgs& a) {
     }
   }
   if (tty) std::fprintf(stderr, "\n");
+  if (interrupted) std::fprintf(stderr, "aeroptam: interrupted after %ld frames; writing the outputs\n", frames);
   for (const auto& ev : (*sys)->finish()) write_warning(ev);
   const auto snap = (*sys)->map_snapshot();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -228,9 +346,46 @@ int run(const RunArgs& a) {
                   {"epipolar_tried", stats.epipolar_tried}, {"epipolar_added", stats.epipolar_added},
                   {"refound", stats.refound}}},
       {"last_message", last_message},
+      {"interrupted", interrupted},
       {"error", error},
   };
   if (auto st = io::write_json_atomic(out / "run.json", summary); !st && error.empty()) error = st.error().message;
+
+  // report.html: one self-contained page. With ground truth, the trajectory and the map are
+  // shown in its frame after Sim(3) alignment.
+  rep.title = a.input;
+  rep.summary = {{"input", a.input},
+                 {"frames", std::to_string(frames)},
+                 {"tracked", fmt::format("{} ({:.1f}%)", tracked, frames > 0 ? 100.0 * tracked / frames : 0.0)},
+                 {"initialised at frame", std::to_string(init_frame)},
+                 {"keyframes", std::to_string(snap->keyframes.size())},
+                 {"map points", std::to_string(snap->points.size())},
+                 {"relocalisations", std::to_string((*sys)->relocalisations())},
+                 {"obstacle warnings", std::to_string(warnings_started)},
+                 {"mapping", cfg.deterministic ? "deterministic (inline)" : (cfg.pace_to_mapper ? "threaded, paced" : "threaded")},
+                 {"wall time", fmt::format("{:.1f} s", wall)}};
+  if (interrupted) rep.summary.emplace_back("interrupted", "yes (signal)");
+  std::optional<Sim3> S_gt_est;
+  if (opened->groundtruth && estimate.size() >= 3) {
+    const std::optional<SE3> T_b_c = opened->calibration ? opened->calibration->T_body_cam : std::nullopt;
+    if (auto gt = io::load_groundtruth(*opened->groundtruth, T_b_c)) {
+      if (auto err = eval::evaluate(estimate, *gt, {})) {
+        S_gt_est = err->S_gt_est;
+        rep.summary.emplace_back("ATE (Sim3-aligned)", fmt::format("{:.4f} m RMSE over {:.2f} m of path ({} poses)", err->ate.rmse,
+                                                                   err->gt_path_length, err->matched));
+        for (const auto& g : *gt) rep.ground_truth.emplace_back(g.t, g.T_w_c.translation());
+        rep.position_unit = "m";
+      } else {
+        rep.summary.emplace_back("ATE", "not computed: " + err.error().message);
+      }
+    } else {
+      rep.summary.emplace_back("ground truth", "not loaded: " + gt.error().message);
+    }
+  }
+  for (const auto& e : estimate) rep.trajectory.emplace_back(e.t, S_gt_est ? Vec3(*S_gt_est * e.T_w_c.translation()) : e.T_w_c.translation());
+  for (const auto& p : snap->points) rep.map_points.push_back(S_gt_est ? Vec3(*S_gt_est * p.p_w) : p.p_w);
+  rep.distance_unit = "map units";
+  if (auto st = report::write_report(out / "report.html", rep); !st && error.empty()) error = st.error().message;
   if (!a.quiet) {
     std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {}  keyframes {}  points {}  relocalisations {}\n",
                              frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame,
@@ -238,7 +393,15 @@ int run(const RunArgs& a) {
               << fmt::format("obstacle warnings: {} (warnings.jsonl)\n", warnings_started)
               << fmt::format("tracking ms: median {:.2f}  p95 {:.2f}   wall {:.1f} s\n", percentile(tracking_ms, 0.5),
                              percentile(tracking_ms, 0.95), wall)
-              << "outputs in " << out.string() << "\n";
+              << "outputs in " << out.string() << "\n"
+              << "report: " << (out / "report.html").string() << "\n";
+  }
+  if (gcs) {
+    // The operator inspects the final map until Ctrl-C (or SIGTERM).
+    gcs->set_finished();
+    if (!g_interrupted) std::fprintf(stderr, "aeroptam: input ended; serving the final state at %s until interrupted (Ctrl-C)\n", gcs->url().c_str());
+    while (!g_interrupted) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    gcs->stop();
   }
   if (!error.empty()) return fail(error);
   if (init_frame < 0) {
@@ -265,6 +428,13 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("--max-frames", args->max_frames, "stop after this many frames");
   cmd->add_option("--rate", args->rate, "frame rate for a plain image folder (Hz)");
   cmd->add_flag("--quiet", args->quiet, "no progress or summary on the terminal");
+  cmd->add_option("--serve", args->serve,
+                  "serve the ground station page at HOST:PORT (default 127.0.0.1:8080) and keep serving after the input ends")
+      ->expected(0, 1)
+      ->default_str("127.0.0.1:8080");
+  cmd->add_flag("--allow-remote", args->allow_remote, "allow --serve on a non-loopback address (the network sees the map and camera)");
+  cmd->add_option("--web-root", args->web_root, "folder of the station page (default: share/aeroptam/web next to the binary)");
+  cmd->add_option("--speed", args->speed, "recorded input: x real time from the timestamps (0 = as fast as possible; default 1 with --serve, else 0)");
   cmd->callback([args, &action] { action = [args] { return run(*args); }; });
 }
 

@@ -105,7 +105,7 @@ nlohmann::json state_json(const FrameCapture& c, const Camera& camera, const Pla
     });
     for (const auto* o : order) {
       nlohmann::json box_uv = nullptr;
-      if (r.T_c_w) {
+      if (r.T_c_w && !c.perception_stale) {
         if (const auto b = project_box(camera, *r.T_c_w, o->box_min_w, o->box_max_w)) box_uv = {(*b)[0], (*b)[1], (*b)[2], (*b)[3]};
       }
       obstacles.push_back({{"id", o->id},
@@ -144,6 +144,7 @@ nlohmann::json state_json(const FrameCapture& c, const Camera& camera, const Pla
     j["horizontal_speed"] = nullptr;
   }
   j["units"] = units;
+  j["perception_stale"] = c.perception_stale;
   j["obstacles"] = std::move(obstacles);
   j["warnings"] = std::move(warnings);
   return j;

@@ -196,6 +196,7 @@ void Station::setup_routes() {
   svr.set_read_timeout(5, 0);
   svr.set_write_timeout(5, 0);
   svr.set_keep_alive_max_count(100);
+  svr.set_keep_alive_timeout(1);  // idle keep-alive connections must not hold up stop()
   svr.set_default_headers({{"X-Content-Type-Options", "nosniff"},
                            {"Referrer-Policy", "no-referrer"},
                            {"X-Frame-Options", "DENY"},
@@ -322,31 +323,35 @@ void Station::setup_routes() {
 
 void Station::begin_frame() { frame_start_ = Clock::now(); }
 
-void Station::on_perception(const perception::PerceptionFrame& frame) { pending_perception_ = frame; }
+void Station::on_perception(const perception::PerceptionFrame& frame) {
+  if (frame.tracked) {
+    pending_perception_ = frame;
+    last_tracked_perception_ = frame;
+  } else {
+    // "tracking-lost" end events: the warnings carried over while lost are over.
+    last_tracked_perception_.reset();
+  }
+}
 
 void Station::on_frame(const tracking::FrameResult& result, const map::FrameFeatures& features) {
+  // Every frame goes into the slot (the newest wins); the publisher thread decides what to send
+  // and when. The copies are small: the result, one perception frame, one grey image.
   const auto now = Clock::now();
   recent_frames_.push_back(now);
   std::erase_if(recent_frames_, [&](const Clock::time_point& t) { return now - t > std::chrono::seconds(1); });
   const double fps = recent_frames_.size() > 1
                          ? (recent_frames_.size() - 1) / std::max(1e-6, std::chrono::duration<double>(now - recent_frames_.front()).count())
                          : 0.0;
-  const auto period = std::chrono::duration<double>(1.0 / config_.publish_hz);
-  const bool due = last_capture_ == Clock::time_point{} || now - last_capture_ >= period;
-  std::optional<std::pair<double, Vec3>> position;
-  if (result.T_c_w) position.emplace(result.t, result.T_c_w->inverse().translation());
-  if (!due) {
-    if (position) {
-      std::lock_guard lock(slot_mutex_);
-      slot_.trajectory.push_back(*position);
-    }
-    pending_perception_.reset();
-    return;
-  }
-  last_capture_ = now;
   FrameCapture cap;
   cap.result = result;
-  cap.perception = std::move(pending_perception_);
+  if (pending_perception_) {
+    cap.perception = std::move(pending_perception_);
+  } else if (!result.T_c_w && last_tracked_perception_ && !last_tracked_perception_->active_warnings.empty()) {
+    // Lost for less than the perception's tracking_lost_timeout_s: the warnings are still active
+    // (shown as stale, from the last tracked frame) rather than flickering off.
+    cap.perception = last_tracked_perception_;
+    cap.perception_stale = true;
+  }
   pending_perception_.reset();
   cap.tracking_ms = tracking_ms_;
   const auto snap = system_.map_snapshot();
@@ -354,12 +359,11 @@ void Station::on_frame(const tracking::FrameResult& result, const map::FrameFeat
   cap.map_points = static_cast<int>(snap->points.size());
   cap.map_version = snap->version;
   cap.distance_mode = system_.config().perception.warning.distance;
-  cv::Mat image = features.pyramid.empty() ? cv::Mat() : features.pyramid.level(0).clone();
   {
     std::lock_guard lock(slot_mutex_);
-    if (position) slot_.trajectory.push_back(*position);
+    if (result.T_c_w) slot_.trajectory.emplace_back(result.t, result.T_c_w->inverse().translation());
     slot_.capture = std::move(cap);
-    slot_.image = std::move(image);
+    if (!features.pyramid.empty()) features.pyramid.level(0).copyTo(slot_.image);
     slot_.frame_start = frame_start_ == Clock::time_point{} ? now : frame_start_;
     slot_.fps = fps;
     slot_.fresh = true;
@@ -371,7 +375,7 @@ void Station::set_finished() {
   {
     std::lock_guard lock(slot_mutex_);
     slot_.finished = true;
-    slot_.fresh = true;
+    slot_.republish = true;
   }
   slot_cv_.notify_all();
 }
@@ -386,62 +390,72 @@ void Station::republish() {
 
 void Station::publisher_loop(std::stop_token stop) {
   std::optional<FrameCapture> last;
-  Clock::time_point last_frame_start{};
-  double last_fps = 0.0;
-  std::vector<int> jpeg_params = {cv::IMWRITE_JPEG_QUALITY, config_.jpeg_quality};
+  double last_fps = 0.0, last_latency_ms = 0.0;
+  const std::vector<int> jpeg_params = {cv::IMWRITE_JPEG_QUALITY, config_.jpeg_quality};
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / config_.publish_hz));
+  const auto map_period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / config_.map_hz));
+  Clock::time_point last_publish{};
+  std::uint64_t published_map_version = 0;
+  bool published_final_map = false;
   while (!stop.stop_requested()) {
-    bool fresh = false, finished = false;
+    bool fresh = false, finished = false, republish = false;
     cv::Mat image;
-    std::vector<std::pair<double, Vec3>> trajectory;
     {
       std::unique_lock lock(slot_mutex_);
-      slot_cv_.wait(lock, stop, [&] { return slot_.fresh || slot_.republish; });
+      // Wake for new frames, control changes, the end; and now and then for a map that changed
+      // while no frame came (paused playback: the mapper still works).
+      slot_cv_.wait_for(lock, stop, map_period, [&] { return slot_.fresh || slot_.republish; });
       if (stop.stop_requested()) break;
       fresh = slot_.fresh;
+      republish = slot_.republish;
       finished = slot_.finished;
       slot_.fresh = slot_.republish = false;
-      if (fresh && slot_.capture.result.index >= 0 && (!last || last->result.index != slot_.capture.result.index || finished)) {
+      if (fresh) {
         last = slot_.capture;
-        image = std::move(slot_.image);
-        last_frame_start = slot_.frame_start;
+        if (!slot_.image.empty()) image = slot_.image.clone();
         last_fps = slot_.fps;
+        last_latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - slot_.frame_start).count();
       }
       if (finished) last_fps = 0.0;
     }
-    StationTelemetry tel;
-    tel.fps = last_fps;
-    tel.finished = finished;
-    tel.latency_ms = last ? std::chrono::duration<double, std::milli>(Clock::now() - last_frame_start).count() : 0.0;
+    const auto snap = system_.map_snapshot();
+    const bool map_changed = snap->version != published_map_version || (finished && !published_final_map);
+    if (!fresh && !republish && !map_changed) continue;
     std::string jpeg;
     if (!image.empty()) {
       std::vector<uchar> buf;
       if (cv::imencode(".jpg", image, buf, jpeg_params)) jpeg.assign(buf.begin(), buf.end());
     }
-    // The map, when it changed and at most map_hz times a second (always at the end).
+    // The map: when it changed, at most map_hz times a second (at once at the end).
     std::string map_doc;
-    const auto snap = system_.map_snapshot();
     const auto now = Clock::now();
-    std::uint64_t map_version = 0;
-    {
-      std::lock_guard lock(pub_mutex_);
-      map_version = pub_.map_version;
-    }
-    if ((snap->version != map_version || finished) &&
-        (finished || now - last_map_ >= std::chrono::duration<double>(1.0 / config_.map_hz))) {
+    if (map_changed && (finished || now - last_map_ >= map_period)) {
+      std::vector<std::pair<double, Vec3>> trajectory;
       {
         std::lock_guard lock(slot_mutex_);
         trajectory = slot_.trajectory;
       }
       map_doc = map_json(*snap, trajectory).dump();
       last_map_ = now;
+      published_map_version = snap->version;
+      if (finished) published_final_map = true;
     }
-    std::string state;
+    StationTelemetry tel;
+    tel.fps = last_fps;
+    tel.finished = finished;
+    tel.latency_ms = last_latency_ms;
     {
       std::lock_guard lock(pub_mutex_);
       tel.seq = pub_.seq + 1;
     }
+    std::string state;
     if (last) {
-      state = state_json(*last, system_.camera(), playback_.state(), tel).dump();
+      FrameCapture c = *last;
+      // The map counts as of now (the mapper may have moved on while paused or after the end).
+      c.keyframes = static_cast<int>(snap->keyframes.size());
+      c.map_points = static_cast<int>(snap->points.size());
+      c.map_version = snap->version;
+      state = state_json(c, system_.camera(), playback_.state(), tel).dump();
     } else {
       auto j = nlohmann::json::parse(kInitialState);
       const auto pb = playback_.state();
@@ -463,8 +477,11 @@ void Station::publisher_loop(std::stop_token stop) {
       }
     }
     pub_cv_.notify_all();
-    // A map that changed after the last rate-limited build is picked up at the next wake-up;
-    // make sure there is one while frames keep coming (they do) or at the end (finished).
+    // At most publish_hz states: frames arriving meanwhile overwrite the slot, the newest is
+    // taken after the pause. Control changes and the end are not held back.
+    last_publish = Clock::now();
+    std::unique_lock lock(slot_mutex_);
+    slot_cv_.wait_until(lock, stop, last_publish + period, [&] { return slot_.republish; });
   }
 }
 

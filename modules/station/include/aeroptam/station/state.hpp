@@ -24,6 +24,9 @@ namespace aeroptam::station {
 struct FrameCapture {
   tracking::FrameResult result;
   std::optional<perception::PerceptionFrame> perception;
+  /// `perception` is the last tracked frame's, carried while tracking is lost (its warnings are
+  /// still active until the perception's tracking_lost_timeout_s).
+  bool perception_stale = false;
   double tracking_ms = 0.0;
   int keyframes = 0;
   int map_points = 0;

@@ -94,9 +94,9 @@ class Station final : public system::SystemObserver {
   // Tracker thread only.
   using Clock = std::chrono::steady_clock;
   Clock::time_point frame_start_{};
-  Clock::time_point last_capture_{};
   double tracking_ms_ = 0.0;
   std::optional<perception::PerceptionFrame> pending_perception_;
+  std::optional<perception::PerceptionFrame> last_tracked_perception_;
   std::vector<Clock::time_point> recent_frames_;  // for the frame rate
 
   // Tracker thread -> publisher thread.
