@@ -39,6 +39,7 @@ struct RunArgs {
   bool deterministic = false;
   bool pace = false;
   long max_frames = 0;
+  long start = 0;
   double rate = 0;
   bool quiet = false;
   // Ground station.
@@ -233,6 +234,15 @@ int run(const RunArgs& a) {
   auto& source = *opened->source;
   std::vector<io::StampedPose> estimate;
   bool interrupted = false;
+  // --start N: the first N frames are read and dropped (a run that starts later in the input).
+  for (long skipped_start = 0; skipped_start < a.start; ++skipped_start) {
+    auto next = source.next();
+    if (!next) {
+      error = next.error().message;
+      break;
+    }
+    if (!next->has_value()) break;
+  }
   while (a.max_frames <= 0 || frames < a.max_frames) {
     if (g_interrupted) {
       interrupted = true;
@@ -426,6 +436,8 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_flag("--pace", args->pace,
                 "recorded input: mapping on its thread, but each frame waits until the mapper has taken in the queued keyframes");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many frames");
+  cmd->add_option("--start", args->start, "skip the first N frames of the input (frame indices stay the input's)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--rate", args->rate, "frame rate for a plain image folder (Hz)");
   cmd->add_flag("--quiet", args->quiet, "no progress or summary on the terminal");
   cmd->add_option("--serve", args->serve,
