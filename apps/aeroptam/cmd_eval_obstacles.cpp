@@ -1,5 +1,7 @@
 // aeroptam eval-obstacles RUN_DIR SIM_DIR: the run's warnings against the simulator's truth.
+#include <cmath>
 #include <cstdio>
+#include <optional>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -8,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "aeroptam/eval/obstacle_eval.hpp"
+#include "aeroptam/eval/trajectory_eval.hpp"
+#include "aeroptam/io/groundtruth.hpp"
 #include "commands.hpp"
 
 namespace aeroptam::app {
@@ -31,11 +35,31 @@ int run_eval_obstacles(const Args& a) {
     return 1;
   }
   const auto r = eval::evaluate_warnings(*truth, *warnings, a.options);
+  // Distance error: the run's scale from the Sim(3) alignment of its trajectory to the truth.
+  std::optional<eval::DistanceErrorResult> dist;
+  std::string dist_note;
+  const auto run_dir = std::filesystem::path(a.run), sim_dir = std::filesystem::path(a.sim);
+  auto est = io::load_tum_trajectory(run_dir / "trajectory.txt");
+  auto gt = io::load_tum_trajectory(sim_dir / "groundtruth.txt");
+  auto perceived = eval::load_perceived_distances(run_dir / "obstacles.jsonl");
+  if (!est) dist_note = est.error().message;
+  else if (!gt) dist_note = gt.error().message;
+  else if (!perceived) dist_note = perceived.error().message;
+  else if (auto err = eval::evaluate(*est, *gt, {}); !err) dist_note = err.error().message;
+  else dist = eval::evaluate_distances(*truth, *perceived, err->scale);
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   if (a.json) {
     std::cout << nlohmann::json{{"approaches", r.approaches}, {"warned", r.warned}, {"recall", r.recall},
                                 {"lead_times_s", r.lead_times}, {"median_lead_s", r.median_lead_s},
                                 {"min_lead_s", r.min_lead_s}, {"frames", r.frames}, {"false_frames", r.false_frames},
-                                {"false_fraction", r.false_fraction}, {"warnings", r.warnings}}
+                                {"false_fraction", r.false_fraction}, {"warnings", r.warnings},
+                                {"distance", dist ? nlohmann::json{{"frames", dist->frames},
+                                                                   {"metres_per_map_unit", num(dist->metres_per_map_unit)},
+                                                                   {"median_abs_m", num(dist->median_abs_m)},
+                                                                   {"p90_abs_m", num(dist->p90_abs_m)},
+                                                                   {"median_rel", num(dist->median_rel)},
+                                                                   {"median_signed_m", num(dist->median_signed_m)}}
+                                                  : nlohmann::json{{"error", dist_note}}}}
                      .dump()
               << "\n";
   } else {
@@ -46,6 +70,13 @@ int run_eval_obstacles(const Args& a) {
               << fmt::format("false-warning frames                 {} of {} ({:.1f}%)\n", r.false_frames, r.frames,
                              100 * r.false_fraction)
               << fmt::format("warnings in the run                  {}\n", r.warnings);
+    if (dist) {
+      std::cout << fmt::format("nearest-obstacle distance error      median {:.3f} m ({:.0f}%)  p90 {:.3f} m  bias {:+.3f} m  ({} frames, {:.3f} m per map unit)\n",
+                               dist->median_abs_m, 100 * dist->median_rel, dist->p90_abs_m, dist->median_signed_m,
+                               dist->frames, dist->metres_per_map_unit);
+    } else {
+      std::cout << "nearest-obstacle distance error      not measured: " << dist_note << "\n";
+    }
   }
   return 0;
 }

@@ -98,6 +98,62 @@ Result<std::vector<WarningInterval>> load_warning_intervals(const std::filesyste
   return out;
 }
 
+Result<std::vector<PerceivedDistance>> load_perceived_distances(const std::filesystem::path& jsonl) {
+  std::ifstream f(jsonl);
+  if (!f) return make_error(jsonl.string(), "", "cannot open the obstacles (expected obstacles.jsonl of a run)");
+  std::vector<PerceivedDistance> out;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception&) {
+      return make_error(jsonl.string(), std::to_string(lineno), "not valid JSON");
+    }
+    if (!j.contains("t") || !j["t"].is_number() || !j.contains("obstacles") || !j["obstacles"].is_array())
+      return make_error(jsonl.string(), std::to_string(lineno), "expected fields t (number) and obstacles (list)");
+    double best = kInf;
+    for (const auto& o : j["obstacles"]) {
+      if (o.contains("distance_nearest_mu") && o["distance_nearest_mu"].is_number())
+        best = std::min(best, o["distance_nearest_mu"].get<double>());
+    }
+    if (std::isfinite(best)) out.push_back({j["t"].get<double>(), best});
+  }
+  return out;
+}
+
+DistanceErrorResult evaluate_distances(const std::vector<TruthFrame>& truth, const std::vector<PerceivedDistance>& perceived,
+                                       double metres_per_map_unit, double max_dt_s) {
+  DistanceErrorResult r;
+  r.metres_per_map_unit = metres_per_map_unit;
+  std::vector<double> abs_err, rel_err, signed_err;
+  size_t j = 0;
+  for (const auto& p : perceived) {
+    while (j + 1 < truth.size() && std::abs(truth[j + 1].t - p.t) <= std::abs(truth[j].t - p.t)) ++j;
+    if (truth.empty() || std::abs(truth[j].t - p.t) > max_dt_s) continue;
+    const double d_true = truth[j].distance;
+    if (!std::isfinite(d_true) || d_true <= 0) continue;
+    const double e = metres_per_map_unit * p.distance_mu - d_true;
+    signed_err.push_back(e);
+    abs_err.push_back(std::abs(e));
+    rel_err.push_back(std::abs(e) / d_true);
+  }
+  r.frames = static_cast<int>(abs_err.size());
+  auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+  };
+  r.median_abs_m = quantile(abs_err, 0.5);
+  r.p90_abs_m = quantile(abs_err, 0.9);
+  r.median_rel = quantile(rel_err, 0.5);
+  r.median_signed_m = quantile(signed_err, 0.5);
+  return r;
+}
+
 ObstacleEvalResult evaluate_warnings(const std::vector<TruthFrame>& truth, const std::vector<WarningInterval>& warnings,
                                      const ObstacleEvalOptions& options) {
   ObstacleEvalResult r;

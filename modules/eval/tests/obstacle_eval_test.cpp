@@ -80,3 +80,57 @@ TEST(ObstacleEval, ReadsTruthAndWarningFiles) {
 
 }  // namespace
 }  // namespace aeroptam::eval
+
+namespace aeroptam::eval {
+namespace {
+
+TEST(ObstacleEval, DistanceErrorAtTheAlignmentScale) {
+  // Truth: the camera closes in from 3 m to 1 m over 2 s (30 Hz). The run perceives half the
+  // distance in map units, plus 0.05 mu too far on every frame: at 2 m per map unit the error
+  // is +0.1 m everywhere.
+  std::vector<TruthFrame> truth;
+  std::vector<PerceivedDistance> perceived;
+  for (int i = 0; i <= 60; ++i) {
+    const double t = i / 30.0, d = 3.0 - t;
+    truth.push_back({i, t, d, d / 1.0});
+    if (i % 2 == 0) perceived.push_back({t + 0.001, d / 2.0 + 0.05});  // every other frame seen
+  }
+  perceived.push_back({10.0, 1.0});  // no truth frame near t = 10 s: not matched
+  const auto r = evaluate_distances(truth, perceived, 2.0);
+  EXPECT_EQ(r.frames, 31);
+  EXPECT_NEAR(r.median_abs_m, 0.1, 1e-9);
+  EXPECT_NEAR(r.p90_abs_m, 0.1, 1e-9);
+  EXPECT_NEAR(r.median_signed_m, 0.1, 1e-9);
+  EXPECT_NEAR(r.median_rel, 0.1 / 2.0, 0.01);  // truth distances 1..3 m, median 2 m
+  // The wrong scale shows.
+  EXPECT_GT(evaluate_distances(truth, perceived, 1.0).median_abs_m, 0.5);
+  // Nothing matched: NaN statistics, no crash.
+  const auto none = evaluate_distances(truth, {{100.0, 1.0}}, 2.0);
+  EXPECT_EQ(none.frames, 0);
+  EXPECT_TRUE(std::isnan(none.median_abs_m));
+}
+
+TEST(ObstacleEval, ReadsPerceivedDistancesAndNamesBadLines) {
+  const auto dir = testing::temp_dir();
+  {
+    std::ofstream f(dir / "obstacles.jsonl");
+    f << R"({"t":0.5,"obstacles":[{"distance_nearest_mu":2.0},{"distance_nearest_mu":1.5}]})" << "\n";
+    f << R"({"t":0.6,"obstacles":[]})" << "\n";
+    f << R"({"t":0.7,"obstacles":[{"distance_nearest_mu":null}]})" << "\n";
+  }
+  auto d = load_perceived_distances(dir / "obstacles.jsonl");
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  ASSERT_EQ(d->size(), 1u);
+  EXPECT_DOUBLE_EQ((*d)[0].distance_mu, 1.5);
+  {
+    std::ofstream f(dir / "bad.jsonl");
+    f << R"({"t":0.5,"obstacles":[]})" << "\n" << "{oops" << "\n";
+  }
+  auto bad = load_perceived_distances(dir / "bad.jsonl");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("bad.jsonl:2"), std::string::npos) << bad.error().message;
+  EXPECT_FALSE(load_perceived_distances(dir / "missing.jsonl").ok());
+}
+
+}  // namespace
+}  // namespace aeroptam::eval

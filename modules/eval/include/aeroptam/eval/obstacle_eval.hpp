@@ -11,8 +11,12 @@
 //     and t_start the earliest start of the overlapping warnings.
 //   - A frame is a false-warning frame when a warning is active and the true TTC is above
 //     false_ttc_factor x ttc_threshold_s (or infinite).
-// Not responsible for: running perception (System) or the obstacle distance error (needs the
-// map aligned to the scene; not measured yet).
+//   - Distance error: per frame of the run with an obstacle, the perceived distance to the
+//     nearest obstacle (the smallest distance_nearest_mu of obstacles.jsonl) times the run's
+//     metres per map unit (the scale of the Sim(3) alignment of its trajectory to the ground
+//     truth) against the true distance from the camera centre to the nearest obstacle surface
+//     (truth.csv), matched by timestamp.
+// Not responsible for: running perception (System).
 #include <filesystem>
 #include <vector>
 
@@ -55,6 +59,26 @@ struct ObstacleEvalResult {
 Result<std::vector<TruthFrame>> load_sim_truth(const std::filesystem::path& csv);
 /// Reads a run's warnings.jsonl into intervals (a start without an end lasts to +inf).
 Result<std::vector<WarningInterval>> load_warning_intervals(const std::filesystem::path& jsonl);
+
+/// Per frame of a run: time and the smallest distance_nearest_mu among its obstacles (frames
+/// without an obstacle are left out). Reads a run's obstacles.jsonl.
+struct PerceivedDistance {
+  double t = 0;
+  double distance_mu = 0;
+};
+Result<std::vector<PerceivedDistance>> load_perceived_distances(const std::filesystem::path& jsonl);
+
+struct DistanceErrorResult {
+  int frames = 0;               ///< run frames matched to a truth frame (|dt| <= max_dt)
+  double metres_per_map_unit = 0;
+  double median_abs_m = 0;      ///< median |scale * d_perceived - d_true|
+  double p90_abs_m = 0;
+  double median_rel = 0;        ///< median |scale * d_perceived - d_true| / d_true
+  double median_signed_m = 0;   ///< median (scale * d_perceived - d_true): > 0 = perceived farther
+};
+/// Distance errors at `metres_per_map_unit`; frames whose truth distance is not finite are skipped.
+DistanceErrorResult evaluate_distances(const std::vector<TruthFrame>& truth, const std::vector<PerceivedDistance>& perceived,
+                                       double metres_per_map_unit, double max_dt_s = 0.02);
 
 ObstacleEvalResult evaluate_warnings(const std::vector<TruthFrame>& truth, const std::vector<WarningInterval>& warnings,
                                      const ObstacleEvalOptions& options = {});
