@@ -16,5 +16,6 @@ void register_info(CLI::App& app, Action& action);
 void register_run(CLI::App& app, Action& action);
 void register_eval_obstacles(CLI::App& app, Action& action);
 void register_lee(CLI::App& app, Action& action);
+void register_eval_points(CLI::App& app, Action& action);
 
 }  // namespace aeroptam::app

@@ -1,3 +1,3 @@
 aeroptam_module(eval
   PUBLIC_DEPS aeroptam::core aeroptam::io
-  PRIVATE_DEPS aeroptam_opencv fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS aeroptam_opencv fmt::fmt nlohmann_json::nlohmann_json yaml-cpp)
