@@ -17,5 +17,6 @@ void register_run(CLI::App& app, Action& action);
 void register_eval_obstacles(CLI::App& app, Action& action);
 void register_lee(CLI::App& app, Action& action);
 void register_eval_points(CLI::App& app, Action& action);
+void register_darken(CLI::App& app, Action& action);
 
 }  // namespace aeroptam::app

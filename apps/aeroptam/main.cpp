@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   aeroptam::app::register_eval_obstacles(app, action);
   aeroptam::app::register_lee(app, action);
   aeroptam::app::register_eval_points(app, action);
+  aeroptam::app::register_darken(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
