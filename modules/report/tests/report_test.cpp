@@ -11,7 +11,6 @@
 #include <limits>
 #include <map>
 #include <random>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -80,16 +79,20 @@ std::vector<Svg> svgs(const std::string& html) {
     Svg s;
     s.text = html.substr(pos, end + 6 - pos);
     const std::string open = s.text.substr(0, s.text.find('>'));
-    std::smatch m;
-    static const std::regex vb("viewBox=\"0 0 ([0-9.]+) ([0-9.]+)\"");
-    if (std::regex_search(open, m, vb)) {
-      s.w = std::stod(m[1]);
-      s.h = std::stod(m[2]);
+    // Plain scanning (GCC 12's <regex> trips -Wmaybe-uninitialized under ASan at -O2).
+    const auto vb = open.find("viewBox=\"0 0 ");
+    if (vb != std::string::npos) {
+      std::istringstream in(open.substr(vb + 13));
+      in >> s.w >> s.h;
+      if (!in) ADD_FAILURE() << "svg with a bad viewBox";
     } else {
       ADD_FAILURE() << "svg without viewBox";
     }
-    static const std::regex lab("aria-label=\"([^\"]*)\"");
-    if (std::regex_search(open, m, lab)) s.label = m[1];
+    const auto lab = open.find("aria-label=\"");
+    if (lab != std::string::npos) {
+      const auto q = open.find('"', lab + 12);
+      if (q != std::string::npos) s.label = open.substr(lab + 12, q - lab - 12);
+    }
     out.push_back(std::move(s));
     pos = end;
   }
@@ -445,11 +448,17 @@ TEST(Report, TimingHistogramCountsEveryFrameAndMarksStatistics) {
   const auto all = svgs(html);
   const Svg* hist = find_svg(all, "histogram");
   ASSERT_NE(hist, nullptr);
-  static const std::regex title("<title>[^<]*: ([0-9]+) frames</title>");
+  // Each bin's <title>...: N frames</title>.
   size_t total = 0, bins = 0;
-  for (auto it = std::sregex_iterator(hist->text.begin(), hist->text.end(), title); it != std::sregex_iterator();
-       ++it) {
-    total += std::stoul((*it)[1]);
+  for (size_t pos = hist->text.find("<title>"); pos != std::string::npos; pos = hist->text.find("<title>", pos + 1)) {
+    const auto end = hist->text.find("</title>", pos);
+    if (end == std::string::npos) break;
+    const std::string t = hist->text.substr(pos + 7, end - pos - 7);
+    const auto colon = t.rfind(": ");
+    if (colon == std::string::npos || t.size() < 7 || t.compare(t.size() - 7, 7, " frames") != 0) continue;
+    const std::string n = t.substr(colon + 2, t.size() - 7 - colon - 2);
+    if (n.empty() || n.find_first_not_of("0123456789") != std::string::npos) continue;
+    total += std::stoul(n);
     ++bins;
   }
   EXPECT_EQ(total, 100u);
