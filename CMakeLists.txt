@@ -21,7 +21,7 @@ include(AeroptamModule)
 enable_testing()
 
 if(AEROPTAM_BUILD_TESTS)
-  add_library(aeroptam_test_support STATIC tests/support/src/data.cpp)
+  add_library(aeroptam_test_support STATIC tests/support/src/data.cpp tests/support/src/cli.cpp)
   target_include_directories(aeroptam_test_support PUBLIC tests/support/include)
   target_link_libraries(aeroptam_test_support PUBLIC GTest::gtest PRIVATE aeroptam_flags)
   target_compile_definitions(aeroptam_test_support PRIVATE AEROPTAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -4,7 +4,10 @@ target_compile_options(aeroptam_flags INTERFACE -Wall -Wextra -Wpedantic -Werror
 target_compile_features(aeroptam_flags INTERFACE cxx_std_20)
 if(AEROPTAM_SANITIZE)
   string(REPLACE ";" "," _san "${AEROPTAM_SANITIZE}")
-  target_compile_options(aeroptam_flags INTERFACE -fsanitize=${_san} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12 reports false -Wmaybe-uninitialized inside libstdc++ (std::variant moves, <regex>) when
+  # the sanitizers instrument -O2 code; the Release build keeps the warning as an error.
+  target_compile_options(aeroptam_flags INTERFACE -fsanitize=${_san} -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    -Wno-maybe-uninitialized)
   target_link_options(aeroptam_flags INTERFACE -fsanitize=${_san})
 endif()
 

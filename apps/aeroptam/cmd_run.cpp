@@ -72,14 +72,6 @@ int fail(const std::string& msg) {
   return 1;
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<size_t>(pos);
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 // Writes the map as a PLY point cloud with each point's source pyramid level.
 Status write_map(const std::filesystem::path& path, const map::MapSnapshot& snap) {
@@ -346,7 +338,7 @@ int run(const RunArgs& a) {
       {"map_points", snap->points.size()},
       {"relocalisations", (*sys)->relocalisations()},
       {"warnings", warnings_started},
-      {"tracking_ms", {{"median", percentile(tracking_ms, 0.5)}, {"p95", percentile(tracking_ms, 0.95)},
+      {"tracking_ms", {{"median", eval::percentile(tracking_ms, 0.5)}, {"p95", eval::percentile(tracking_ms, 0.95)},
                        {"max", tracking_ms.empty() ? 0.0 : *std::max_element(tracking_ms.begin(), tracking_ms.end())}}},
       {"wall_s", wall},
       {"deterministic", cfg.deterministic},
@@ -401,8 +393,8 @@ int run(const RunArgs& a) {
                              frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame,
                              snap->keyframes.size(), snap->points.size(), (*sys)->relocalisations())
               << fmt::format("obstacle warnings: {} (warnings.jsonl)\n", warnings_started)
-              << fmt::format("tracking ms: median {:.2f}  p95 {:.2f}   wall {:.1f} s\n", percentile(tracking_ms, 0.5),
-                             percentile(tracking_ms, 0.95), wall)
+              << fmt::format("tracking ms: median {:.2f}  p95 {:.2f}   wall {:.1f} s\n", eval::percentile(tracking_ms, 0.5),
+                             eval::percentile(tracking_ms, 0.95), wall)
               << "outputs in " << out.string() << "\n"
               << "report: " << (out / "report.html").string() << "\n";
   }

@@ -17,50 +17,17 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "aeroptam/testing/cli.hpp"
 #include "aeroptam/testing/data.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-/// The aeroptam binary: $AEROPTAM_BIN, else bin/aeroptam of the build tree this test runs from.
-std::string binary() {
-  if (const char* env = std::getenv("AEROPTAM_BIN"); env && *env) return env;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return {};
-  const fs::path guess = exe.parent_path().parent_path() / "bin" / "aeroptam";
-  return fs::exists(guess, ec) ? guess.string() : std::string();
-}
-
-/// Runs `aeroptam <args>` with stdout and stderr captured in files of `dir`.
-CliRun run(const std::string& args, const fs::path& dir) {
-  const std::string bin = binary();
-  CliRun r;
-  if (bin.empty()) return r;
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = "'" + bin + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
-
-#define REQUIRE_BIN() \
-  if (binary().empty()) GTEST_SKIP() << "aeroptam binary not found (set AEROPTAM_BIN); skipping"
+using aeroptam::testing::CliRun;
+using aeroptam::testing::slurp;
+CliRun run(const std::string& args, const fs::path& dir) { return aeroptam::testing::run_cli(args, dir); }
+#define REQUIRE_BIN() AEROPTAM_REQUIRE_BIN()
 
 ::testing::AssertionResult one_error_line(const CliRun& r, std::initializer_list<const char*> parts) {
   if (r.code != 1) return ::testing::AssertionFailure() << "exit code " << r.code << " (expected 1)";

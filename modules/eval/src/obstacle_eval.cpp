@@ -1,5 +1,8 @@
 #include "aeroptam/eval/obstacle_eval.hpp"
 
+#include "aeroptam/eval/trajectory_eval.hpp"
+#include "jsonl.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -68,22 +71,10 @@ Result<std::vector<TruthFrame>> load_sim_truth(const std::filesystem::path& csv)
 }
 
 Result<std::vector<WarningInterval>> load_warning_intervals(const std::filesystem::path& jsonl) {
-  std::ifstream f(jsonl);
-  if (!f) return make_error(jsonl.string(), "", "cannot open the warnings (expected warnings.jsonl of a run)");
   std::vector<WarningInterval> out;
   std::map<int, size_t> open;  // obstacle id -> index of its open interval
-  std::string line;
-  int lineno = 0;
-  while (std::getline(f, line)) {
-    ++lineno;
-    if (line.empty()) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception&) {
-      return make_error(jsonl.string(), std::to_string(lineno), "not valid JSON");
-    }
-    if (!j.contains("event") || !j.contains("obstacle_id") || !j.contains("t"))
+  const auto st = detail::for_each_jsonl(jsonl, "warnings.jsonl of a run", [&](const nlohmann::json& j, int lineno) -> Status {
+    if (!j.is_object() || !j.contains("event") || !j.contains("obstacle_id") || !j.contains("t"))
       return make_error(jsonl.string(), std::to_string(lineno), "expected fields event, obstacle_id, t");
     const int id = j["obstacle_id"].get<int>();
     const double t = j["t"].get<double>();
@@ -94,26 +85,16 @@ Result<std::vector<WarningInterval>> load_warning_intervals(const std::filesyste
       out[it->second].t_end = t;
       open.erase(it);
     }
-  }
+    return Status::success();
+  });
+  if (!st) return st.error();
   return out;
 }
 
 Result<std::vector<PerceivedDistance>> load_perceived_distances(const std::filesystem::path& jsonl) {
-  std::ifstream f(jsonl);
-  if (!f) return make_error(jsonl.string(), "", "cannot open the obstacles (expected obstacles.jsonl of a run)");
   std::vector<PerceivedDistance> out;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(f, line)) {
-    ++lineno;
-    if (line.empty()) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception&) {
-      return make_error(jsonl.string(), std::to_string(lineno), "not valid JSON");
-    }
-    if (!j.contains("t") || !j["t"].is_number() || !j.contains("obstacles") || !j["obstacles"].is_array())
+  const auto st = detail::for_each_jsonl(jsonl, "obstacles.jsonl of a run", [&](const nlohmann::json& j, int lineno) -> Status {
+    if (!j.is_object() || !j.contains("t") || !j["t"].is_number() || !j.contains("obstacles") || !j["obstacles"].is_array())
       return make_error(jsonl.string(), std::to_string(lineno), "expected fields t (number) and obstacles (list)");
     double best = kInf;
     for (const auto& o : j["obstacles"]) {
@@ -121,7 +102,9 @@ Result<std::vector<PerceivedDistance>> load_perceived_distances(const std::files
         best = std::min(best, o["distance_nearest_mu"].get<double>());
     }
     if (std::isfinite(best)) out.push_back({j["t"].get<double>(), best});
-  }
+    return Status::success();
+  });
+  if (!st) return st.error();
   return out;
 }
 
@@ -142,15 +125,11 @@ DistanceErrorResult evaluate_distances(const std::vector<TruthFrame>& truth, con
     rel_err.push_back(std::abs(e) / d_true);
   }
   r.frames = static_cast<int>(abs_err.size());
-  auto quantile = [](std::vector<double> v, double q) {
-    if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-    std::sort(v.begin(), v.end());
-    return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
-  };
-  r.median_abs_m = quantile(abs_err, 0.5);
-  r.p90_abs_m = quantile(abs_err, 0.9);
-  r.median_rel = quantile(rel_err, 0.5);
-  r.median_signed_m = quantile(signed_err, 0.5);
+  auto q = [](const std::vector<double>& v, double f) { return v.empty() ? std::numeric_limits<double>::quiet_NaN() : percentile(v, f); };
+  r.median_abs_m = q(abs_err, 0.5);
+  r.p90_abs_m = q(abs_err, 0.9);
+  r.median_rel = q(rel_err, 0.5);
+  r.median_signed_m = q(signed_err, 0.5);
   return r;
 }
 

@@ -1,5 +1,8 @@
 #include "aeroptam/eval/point_eval.hpp"
 
+#include "aeroptam/eval/trajectory_eval.hpp"
+#include "jsonl.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -81,14 +84,6 @@ Vec3 cylinder_closest(const SceneCylinder& c, const Vec3& p_w) {
   return c.base + out;
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<size_t>(pos);
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 StageTime stage_time(const std::string& name, const std::vector<double>& v) {
   StageTime s;
@@ -477,20 +472,8 @@ Result<std::vector<LeePairRow>> load_lee_pairs(const std::filesystem::path& csv)
 }
 
 Result<std::vector<ObstacleFrameRecord>> load_obstacle_frames(const std::filesystem::path& jsonl) {
-  std::ifstream f(jsonl);
-  if (!f) return make_error(jsonl.string(), "", "cannot open (expected obstacles.jsonl)");
   std::vector<ObstacleFrameRecord> out;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(f, line)) {
-    ++lineno;
-    if (line.empty()) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception&) {
-      return make_error(jsonl.string(), std::to_string(lineno), "not valid JSON");
-    }
+  const auto st = detail::for_each_jsonl(jsonl, "obstacles.jsonl", [&](const nlohmann::json& j, int lineno) -> Status {
     if (!j.is_object() || !j.contains("t") || !j["t"].is_number() || !j.contains("obstacles") || !j["obstacles"].is_array())
       return make_error(jsonl.string(), std::to_string(lineno), "expected fields t (number) and obstacles (array)");
     ObstacleFrameRecord fr;
@@ -508,7 +491,9 @@ Result<std::vector<ObstacleFrameRecord>> load_obstacle_frames(const std::filesys
       fr.obstacles.push_back(r);
     }
     out.push_back(std::move(fr));
-  }
+    return Status::success();
+  });
+  if (!st) return st.error();
   return out;
 }
 

@@ -32,6 +32,15 @@ Status EvalOptions::validate() const {
   return {};
 }
 
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<size_t>(pos);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
 ErrorStats compute_stats(std::vector<double> values) {
   ErrorStats s;
   s.count = values.size();

@@ -41,6 +41,8 @@ struct ErrorStats {
   size_t count = 0;
 };
 ErrorStats compute_stats(std::vector<double> values);
+/// The q-quantile (0..1) with linear interpolation between order statistics; 0 for no values.
+double percentile(std::vector<double> values, double q);
 
 struct TrajectoryErrors {
   size_t estimated = 0;        ///< poses in the estimate

@@ -1,0 +1,29 @@
+#pragma once
+// Test support for command-line tests: run the aeroptam binary of this build tree and capture
+// what it printed.
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace aeroptam::testing {
+
+struct CliRun {
+  int code = -1;  ///< exit code; -1 when the binary was not found or did not exit normally
+  std::string out, err;
+};
+
+/// The whole content of a file ("" when it cannot be read).
+std::string slurp(const std::filesystem::path& path);
+/// The aeroptam binary: $AEROPTAM_BIN, else bin/aeroptam of the build tree the test runs from;
+/// "" when there is none.
+std::string aeroptam_binary();
+/// Runs `aeroptam <args>` (args as a shell would split them) with stdout and stderr captured in
+/// files of `dir`.
+CliRun run_cli(const std::string& args, const std::filesystem::path& dir);
+
+}  // namespace aeroptam::testing
+
+#define AEROPTAM_REQUIRE_BIN()                    \
+  if (::aeroptam::testing::aeroptam_binary().empty()) \
+  GTEST_SKIP() << "aeroptam binary not found (set AEROPTAM_BIN); skipping"

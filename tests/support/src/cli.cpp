@@ -1,0 +1,40 @@
+#include "aeroptam/testing/cli.hpp"
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace aeroptam::testing {
+
+std::string slurp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string aeroptam_binary() {
+  if (const char* env = std::getenv("AEROPTAM_BIN"); env && *env) return env;
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const auto guess = exe.parent_path().parent_path() / "bin" / "aeroptam";
+  return std::filesystem::exists(guess, ec) ? guess.string() : std::string();
+}
+
+CliRun run_cli(const std::string& args, const std::filesystem::path& dir) {
+  const std::string bin = aeroptam_binary();
+  CliRun r;
+  if (bin.empty()) return r;
+  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = "'" + bin + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+}  // namespace aeroptam::testing
