@@ -5,6 +5,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <fstream>
 #include <thread>
@@ -167,33 +169,40 @@ TEST_F(StationServer, ControlChangesPlaybackAndRefusesMalformedBodies) {
   EXPECT_EQ(cli2.Post("/api/control", R"({"action":"pause"})", "application/json")->status, 409);
 }
 
-TEST_F(StationServer, StreamsTheNewestStateAtABoundedRate) {
+TEST_F(StationServer, StreamsTheNewestStateAtABoundedRateToSeveralClients) {
   Playback pb(0.0, false);
   auto s = start(pb, 10.0);
   ASSERT_TRUE(s);
   const int port = s->port();
-  std::atomic<int> events{0};
-  std::atomic<long long> last_frame{-1};
-  std::string buffer;
-  std::thread client([&] {
-    httplib::Client cli("127.0.0.1", port);
-    cli.set_read_timeout(5, 0);
-    cli.Get("/api/events", [&](const char* data, size_t n) {
-      buffer.append(data, n);
-      size_t end;
-      while ((end = buffer.find("\n\n")) != std::string::npos) {
-        const std::string msg = buffer.substr(0, end);
-        buffer.erase(0, end + 2);
-        const auto d = msg.find("data: ");
-        if (msg.rfind("event: state", 0) == 0 && d != std::string::npos) {
-          const auto j = nlohmann::json::parse(msg.substr(d + 6));
-          last_frame = j["frame"].get<long long>();
-          ++events;
+  // Two viewers at once, each with its own count of states and the newest frame it saw.
+  struct Viewer {
+    std::atomic<int> events{0};
+    std::atomic<long long> last_frame{-1};
+    std::string buffer;
+    std::thread thread;
+  };
+  std::array<Viewer, 2> viewers;
+  for (auto& v : viewers) {
+    v.thread = std::thread([&v, port] {
+      httplib::Client cli("127.0.0.1", port);
+      cli.set_read_timeout(5, 0);
+      cli.Get("/api/events", [&](const char* data, size_t n) {
+        v.buffer.append(data, n);
+        size_t end;
+        while ((end = v.buffer.find("\n\n")) != std::string::npos) {
+          const std::string msg = v.buffer.substr(0, end);
+          v.buffer.erase(0, end + 2);
+          const auto d = msg.find("data: ");
+          if (msg.rfind("event: state", 0) == 0 && d != std::string::npos) {
+            const auto j = nlohmann::json::parse(msg.substr(d + 6));
+            v.last_frame = j["frame"].get<long long>();
+            ++v.events;
+          }
         }
-      }
-      return true;
+        return true;
+      });
     });
-  });
+  }
   // 1.5 s of frames at 200 Hz: far more than the 10 Hz the station publishes.
   const auto t0 = std::chrono::steady_clock::now();
   int i = 0;
@@ -202,16 +211,25 @@ TEST_F(StationServer, StreamsTheNewestStateAtABoundedRate) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   s->set_finished();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const int n = events.load();
-  EXPECT_GE(n, 5);
-  EXPECT_LE(n, 25);  // 10 Hz over ~1.8 s, with slack
-  EXPECT_GE(last_frame.load(), i - 40);  // the newest frames arrive, not a backlog
+  // Wait (bounded) until both viewers have the final state.
+  for (int k = 0; k < 500; ++k) {
+    if (viewers[0].last_frame.load() == i - 1 && viewers[1].last_frame.load() == i - 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (auto& v : viewers) {
+    const int n = v.events.load();
+    EXPECT_GE(n, 5);
+    EXPECT_LE(n, 40);  // at most 10 Hz over 1.5 s + the wait, with slack
+    // The final state is the last frame fed (the newest always wins the slot), not a backlog.
+    EXPECT_EQ(v.last_frame.load(), i - 1);
+  }
   auto st = httplib::Client("127.0.0.1", port).Get("/api/state");
   ASSERT_TRUE(st);
-  EXPECT_EQ(nlohmann::json::parse(st->body)["finished"], true);
-  s->stop();  // ends the stream: the client returns
-  client.join();
+  const auto j = nlohmann::json::parse(st->body);
+  EXPECT_EQ(j["finished"], true);
+  EXPECT_EQ(j["frame"], i - 1);
+  s->stop();  // ends the streams: the clients return
+  for (auto& v : viewers) v.thread.join();
 }
 
 TEST_F(StationServer, RefusesAPortInUseWithOneLine) {
