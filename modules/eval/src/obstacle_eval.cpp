@@ -2,6 +2,7 @@
 
 #include "aeroptam/eval/trajectory_eval.hpp"
 #include "jsonl.hpp"
+#include "text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,27 +18,6 @@ namespace aeroptam::eval {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) out.push_back(cell);
-  return out;
-}
-
-bool parse_double(const std::string& s, double& v) {
-  if (s == "inf") {
-    v = kInf;
-    return true;
-  }
-  try {
-    size_t used = 0;
-    v = std::stod(s, &used);
-    return used == s.size();
-  } catch (const std::exception&) {
-    return false;
-  }
-}
 }  // namespace
 
 Result<std::vector<TruthFrame>> load_sim_truth(const std::filesystem::path& csv) {
@@ -45,7 +25,7 @@ Result<std::vector<TruthFrame>> load_sim_truth(const std::filesystem::path& csv)
   if (!f) return make_error(csv.string(), "", "cannot open the simulator truth (expected truth.csv)");
   std::string line;
   if (!std::getline(f, line)) return make_error(csv.string(), "1", "empty file, expected a header line");
-  const auto header = split_csv(line);
+  const auto header = detail::split_csv_line(line);
   std::map<std::string, size_t> col;
   for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
   for (const char* need : {"frame", "t", "distance", "ttc"}) {
@@ -56,12 +36,12 @@ Result<std::vector<TruthFrame>> load_sim_truth(const std::filesystem::path& csv)
   while (std::getline(f, line)) {
     ++lineno;
     if (line.empty()) continue;
-    const auto cells = split_csv(line);
+    const auto cells = detail::split_csv_line(line);
     TruthFrame tf;
     double frame = 0;
-    if (cells.size() != header.size() || !parse_double(cells[col["frame"]], frame) ||
-        !parse_double(cells[col["t"]], tf.t) || !parse_double(cells[col["distance"]], tf.distance) ||
-        !parse_double(cells[col["ttc"]], tf.ttc)) {
+    if (cells.size() != header.size() || !detail::to_double(cells[col["frame"]], frame) ||
+        !detail::to_double(cells[col["t"]], tf.t) || !detail::to_double(cells[col["distance"]], tf.distance) ||
+        !detail::to_double(cells[col["ttc"]], tf.ttc)) {
       return make_error(csv.string(), std::to_string(lineno), "expected numbers in frame, t, distance, ttc");
     }
     tf.frame = static_cast<int>(frame);

@@ -2,6 +2,7 @@
 
 #include "aeroptam/eval/trajectory_eval.hpp"
 #include "jsonl.hpp"
+#include "text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -26,63 +27,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 // ---------------------------------------------------------------------------------- geometry
-Mat3 rot_z(double yaw) {
-  const double c = std::cos(yaw), s = std::sin(yaw);
-  Mat3 R;
-  R << c, -s, 0, s, c, 0, 0, 0, 1;
-  return R;
-}
-
-double box_distance(const SceneBox& b, const Vec3& p_w) {
-  const Vec3 p = rot_z(-b.yaw) * (p_w - b.centre);
-  const Vec3 h = 0.5 * b.size;
-  const Vec3 q = p.cwiseAbs() - h;
-  if (q.maxCoeff() > 0.0) return q.cwiseMax(0.0).norm();
-  return -q.maxCoeff();  // inside: distance to the nearest face
-}
-
-Vec3 box_closest(const SceneBox& b, const Vec3& p_w) {
-  const Mat3 R = rot_z(b.yaw);
-  Vec3 p = R.transpose() * (p_w - b.centre);
-  const Vec3 h = 0.5 * b.size;
-  const Vec3 q = p.cwiseAbs() - h;
-  if (q.maxCoeff() > 0.0) {
-    p = p.cwiseMax(-h).cwiseMin(h);
-  } else {
-    int axis = 0;
-    q.maxCoeff(&axis);
-    p[axis] = p[axis] >= 0.0 ? h[axis] : -h[axis];
-  }
-  return b.centre + R * p;
-}
-
-double cylinder_distance(const SceneCylinder& c, const Vec3& p_w) {
-  const Vec3 d = p_w - c.base;
-  const double r = std::hypot(d.x(), d.y());
-  const double dr = r - c.radius;
-  const double dz = std::max(-d.z(), d.z() - c.height);
-  if (dr > 0.0 || dz > 0.0) return std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
-  return std::min({-dr, d.z(), c.height - d.z()});
-}
-
-Vec3 cylinder_closest(const SceneCylinder& c, const Vec3& p_w) {
-  const Vec3 d = p_w - c.base;
-  const double r = std::hypot(d.x(), d.y());
-  const Vec2 dir = r > 1e-12 ? Vec2(d.x() / r, d.y() / r) : Vec2(1.0, 0.0);
-  const double dr = r - c.radius;
-  const double dz = std::max(-d.z(), d.z() - c.height);
-  Vec3 out;
-  if (dr > 0.0 || dz > 0.0) {
-    const double rr = std::min(r, c.radius);
-    out = Vec3(dir.x() * rr, dir.y() * rr, std::clamp(d.z(), 0.0, c.height));
-  } else {
-    const double to_side = -dr, to_bottom = d.z(), to_top = c.height - d.z();
-    if (to_side <= to_bottom && to_side <= to_top) out = Vec3(dir.x() * c.radius, dir.y() * c.radius, d.z());
-    else if (to_bottom <= to_top) out = Vec3(d.x(), d.y(), 0.0);
-    else out = Vec3(d.x(), d.y(), c.height);
-  }
-  return c.base + out;
-}
 
 
 StageTime stage_time(const std::string& name, const std::vector<double>& v) {
@@ -108,51 +52,6 @@ Result<Vec3> yaml_vec3(const YAML::Node& n, const std::string& file, const std::
 }
 
 /// RFC 4180 split of one CSV line ("" inside quotes is a quote).
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  bool quoted = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  out.push_back(cell);
-  return out;
-}
-
-bool to_double(const std::string& s, double& v) {
-  if (s == "nan") {
-    v = kNaN;
-    return true;
-  }
-  if (s == "inf") {
-    v = kInf;
-    return true;
-  }
-  try {
-    size_t used = 0;
-    v = std::stod(s, &used);
-    return used == s.size();
-  } catch (const std::exception&) {
-    return false;
-  }
-}
 
 /// A CSV file read by column name.
 struct CsvTable {
@@ -169,7 +68,7 @@ Result<CsvTable> read_csv(const std::filesystem::path& path, const std::vector<s
   CsvTable t;
   std::string line;
   if (!std::getline(f, line)) return make_error(path.string(), "1", "empty file, expected a header line");
-  t.header = split_csv_line(line);
+  t.header = detail::split_csv_line(line);
   for (size_t i = 0; i < t.header.size(); ++i) t.col[t.header[i]] = i;
   for (const auto& need : required)
     if (!t.col.count(need)) return make_error(path.string(), "1", "expected a column '" + need + "'");
@@ -177,7 +76,7 @@ Result<CsvTable> read_csv(const std::filesystem::path& path, const std::vector<s
   while (std::getline(f, line)) {
     ++lineno;
     if (line.empty() || line == "\r") continue;
-    auto cells = split_csv_line(line);
+    auto cells = detail::split_csv_line(line);
     if (cells.size() != t.header.size())
       return make_error(path.string(), std::to_string(lineno),
                         fmt::format("expected {} cells, got {}", t.header.size(), cells.size()));
@@ -273,16 +172,6 @@ Result<std::vector<SceneObject>> load_scene_objects(const std::filesystem::path&
     out.push_back(std::move(so));
   }
   return out;
-}
-
-double distance_to_surface(const ScenePart& part, const Vec3& p_w) {
-  if (const auto* b = std::get_if<SceneBox>(&part)) return box_distance(*b, p_w);
-  return cylinder_distance(std::get<SceneCylinder>(part), p_w);
-}
-
-Vec3 closest_surface_point(const ScenePart& part, const Vec3& p_w) {
-  if (const auto* b = std::get_if<SceneBox>(&part)) return box_closest(*b, p_w);
-  return cylinder_closest(std::get<SceneCylinder>(part), p_w);
 }
 
 double distance_to_object(const SceneObject& object, const Vec3& p_w) {
@@ -441,7 +330,7 @@ Result<std::vector<LeePairRow>> load_lee_pairs(const std::filesystem::path& csv)
   std::vector<LeePairRow> out;
   for (size_t r = 0; r < t->rows.size(); ++r) {
     const auto& cells = t->rows[r];
-    auto num = [&](const char* name, double& v) { return to_double(cells[t->col.at(name)], v); };
+    auto num = [&](const char* name, double& v) { return detail::to_double(cells[t->col.at(name)], v); };
     LeePairRow row;
     double f0, f1, ok, mp, mt, sp, st, pts, outl, obs;
     if (!num("frame0", f0) || !num("frame1", f1) || !num("t0", row.t0) || !num("t1", row.t1) || !num("geometry_ok", ok) ||
@@ -461,7 +350,7 @@ Result<std::vector<LeePairRow>> load_lee_pairs(const std::filesystem::path& csv)
     for (size_t c = 0; c < t->header.size(); ++c) {
       if (t->header[c].rfind("ms_", 0) != 0) continue;
       double v = 0;
-      if (!to_double(cells[c], v))
+      if (!detail::to_double(cells[c], v))
         return make_error(csv.string(), std::to_string(t->lines[r]), "expected a number in " + t->header[c]);
       row.stage_ms.emplace_back(t->header[c].substr(3), v);
     }
@@ -510,14 +399,14 @@ Result<std::vector<TrackingRow>> load_tracking_rows(const std::filesystem::path&
     const auto& cells = t->rows[r];
     TrackingRow row;
     double frame = 0;
-    if (!to_double(cells[t->col.at("frame")], frame) || !to_double(cells[t->col.at("t")], row.t) ||
-        !to_double(cells[t->col.at("tracking_ms")], row.tracking_ms))
+    if (!detail::to_double(cells[t->col.at("frame")], frame) || !detail::to_double(cells[t->col.at("t")], row.t) ||
+        !detail::to_double(cells[t->col.at("tracking_ms")], row.tracking_ms))
       return make_error(csv.string(), std::to_string(t->lines[r]), "expected numbers in frame, t, tracking_ms");
     row.frame = static_cast<int64_t>(frame);
     row.status = cells[t->col.at("status")];
     for (size_t l = 0; l < att.size(); ++l) {
       double a = 0, b = 0;
-      if (!to_double(cells[att[l]], a) || !to_double(cells[fnd[l]], b))
+      if (!detail::to_double(cells[att[l]], a) || !detail::to_double(cells[fnd[l]], b))
         return make_error(csv.string(), std::to_string(t->lines[r]), "expected numbers in attempted_* / found_*");
       row.attempted += static_cast<int>(a);
       row.found += static_cast<int>(b);

@@ -77,6 +77,7 @@
 #include "aeroptam/core/camera.hpp"
 #include "aeroptam/core/lie.hpp"
 #include "aeroptam/core/result.hpp"
+#include "aeroptam/sim/geometry.hpp"
 #include "aeroptam/eval/obstacle_eval.hpp"
 #include "aeroptam/eval/trajectory_eval.hpp"
 #include "aeroptam/io/groundtruth.hpp"
@@ -86,20 +87,12 @@ namespace aeroptam::eval {
 // ----------------------------------------------------------------------------------------------
 // Scene geometry (the simulator's obstacles.yaml), world frame, metres.
 
-/// A box turned by yaw (radians, counter-clockwise about world z) about its centre; size = full
-/// edge lengths along its own axes.
-struct SceneBox {
-  Vec3 centre = Vec3::Zero();
-  Vec3 size = Vec3::Ones();
-  double yaw = 0.0;
-};
-/// An upright cylinder; base = centre of the bottom cap.
-struct SceneCylinder {
-  Vec3 base = Vec3::Zero();
-  double radius = 0.5;
-  double height = 1.0;
-};
-using ScenePart = std::variant<SceneBox, SceneCylinder>;
+/// The simulator's shapes and their exact surface queries (sim/geometry.hpp), used as they are.
+using SceneBox = sim::Box;
+using SceneCylinder = sim::Cylinder;
+using ScenePart = sim::Shape;
+using sim::closest_surface_point;
+using sim::distance_to_surface;
 
 struct SceneObject {
   int id = -1;
@@ -114,15 +107,11 @@ struct SceneObject {
 /// Reads obstacles.yaml (sim/sequence.hpp write_obstacles_yaml). Errors name the file and field.
 Result<std::vector<SceneObject>> load_scene_objects(const std::filesystem::path& yaml);
 
-/// Exact Euclidean distance from p_w to the part's surface (>= 0, also from inside the solid).
-double distance_to_surface(const ScenePart& part, const Vec3& p_w);
 /// Smallest distance to any part of the object.
 double distance_to_object(const SceneObject& object, const Vec3& p_w);
 /// Smallest distance to any object (obstacles_only: only objects with obstacle = true); +inf when
 /// there is none.
 double distance_to_scene(const std::vector<SceneObject>& objects, const Vec3& p_w, bool obstacles_only);
-/// The point of the part's surface nearest to p_w.
-Vec3 closest_surface_point(const ScenePart& part, const Vec3& p_w);
 /// True when p_w lies inside the object's bounds grown by margin on every side.
 bool inside_inflated_bounds(const SceneObject& object, const Vec3& p_w, double margin);
 
