@@ -325,8 +325,9 @@ void Station::begin_frame() { frame_start_ = Clock::now(); }
 
 void Station::on_perception(const perception::PerceptionFrame& frame) {
   if (frame.tracked) {
-    pending_perception_ = frame;
-    last_tracked_perception_ = frame;
+    // One copy per tracked frame, shared by this frame's capture and the stale carry-over.
+    pending_perception_ = std::make_shared<const perception::PerceptionFrame>(frame);
+    last_tracked_perception_ = pending_perception_;
   } else {
     // "tracking-lost" end events: the warnings carried over while lost are over.
     last_tracked_perception_.reset();
@@ -335,7 +336,8 @@ void Station::on_perception(const perception::PerceptionFrame& frame) {
 
 void Station::on_frame(const tracking::FrameResult& result, const map::FrameFeatures& features) {
   // Every frame goes into the slot (the newest wins); the publisher thread decides what to send
-  // and when. The copies are small: the result, one perception frame, one grey image.
+  // and when, and reads the map counts itself. The tracker's thread only copies the result; the
+  // image is shared (a frame's pyramid is never written after it was built).
   const auto now = Clock::now();
   recent_frames_.push_back(now);
   std::erase_if(recent_frames_, [&](const Clock::time_point& t) { return now - t > std::chrono::seconds(1); });
@@ -354,16 +356,11 @@ void Station::on_frame(const tracking::FrameResult& result, const map::FrameFeat
   }
   pending_perception_.reset();
   cap.tracking_ms = tracking_ms_;
-  const auto snap = system_.map_snapshot();
-  cap.keyframes = static_cast<int>(snap->keyframes.size());
-  cap.map_points = static_cast<int>(snap->points.size());
-  cap.map_version = snap->version;
-  cap.distance_mode = system_.config().perception.warning.distance;
   {
     std::lock_guard lock(slot_mutex_);
     if (result.T_c_w) slot_.trajectory.emplace_back(result.t, result.T_c_w->inverse().translation());
     slot_.capture = std::move(cap);
-    if (!features.pyramid.empty()) features.pyramid.level(0).copyTo(slot_.image);
+    if (!features.pyramid.empty()) slot_.image = features.pyramid.level(0);
     slot_.frame_start = frame_start_ == Clock::time_point{} ? now : frame_start_;
     slot_.fps = fps;
     slot_.fresh = true;
@@ -412,7 +409,7 @@ void Station::publisher_loop(std::stop_token stop) {
       slot_.fresh = slot_.republish = false;
       if (fresh) {
         last = slot_.capture;
-        if (!slot_.image.empty()) image = slot_.image.clone();
+        image = slot_.image;  // shared, read-only
         last_fps = slot_.fps;
         last_latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - slot_.frame_start).count();
       }
@@ -452,6 +449,7 @@ void Station::publisher_loop(std::stop_token stop) {
     if (last) {
       FrameCapture c = *last;
       // The map counts as of now (the mapper may have moved on while paused or after the end).
+      c.distance_mode = system_.config().perception.warning.distance;
       c.keyframes = static_cast<int>(snap->keyframes.size());
       c.map_points = static_cast<int>(snap->points.size());
       c.map_version = snap->version;

@@ -49,7 +49,7 @@ TEST(StationState, StateCarriesTrackingObstaclesAndWarningsSortedByTtc) {
   near.box_max_w = Vec3(0.1, 0.1, 1.2);
   pf.obstacles = {far, still, near};
   pf.active_warnings = {2};
-  cap.perception = pf;
+  cap.perception = std::make_shared<const perception::PerceptionFrame>(pf);
   PlaybackState pb;
   pb.paused = true;
   StationTelemetry tel;
@@ -78,7 +78,8 @@ TEST(StationState, StateCarriesTrackingObstaclesAndWarningsSortedByTtc) {
   ASSERT_EQ(j["pose"]["T_w_c"].size(), 16u);
   EXPECT_DOUBLE_EQ(j["pose"]["T_w_c"][15].get<double>(), 1.0);
   // Metric distances when the scale is known.
-  cap.perception->metres_per_map_unit = 2.0;
+  pf.metres_per_map_unit = 2.0;
+  cap.perception = std::make_shared<const perception::PerceptionFrame>(pf);
   const auto m = state_json(cap, cam, pb, tel);
   EXPECT_EQ(m["units"], "m");
   EXPECT_DOUBLE_EQ(m["warnings"][0]["distance"].get<double>(), 2.4);

@@ -3,6 +3,7 @@
 // and the map. Pure functions of plain data, so they are tested without a server.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -23,7 +24,8 @@ namespace aeroptam::station {
 /// What the station keeps of one processed frame (copied on the tracker's thread).
 struct FrameCapture {
   tracking::FrameResult result;
-  std::optional<perception::PerceptionFrame> perception;
+  /// Shared, not copied: the tracker's thread makes one PerceptionFrame per tracked frame.
+  std::shared_ptr<const perception::PerceptionFrame> perception;
   /// `perception` is the last tracked frame's, carried while tracking is lost (its warnings are
   /// still active until the perception's tracking_lost_timeout_s).
   bool perception_stale = false;

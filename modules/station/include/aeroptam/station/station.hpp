@@ -95,8 +95,8 @@ class Station final : public system::SystemObserver {
   using Clock = std::chrono::steady_clock;
   Clock::time_point frame_start_{};
   double tracking_ms_ = 0.0;
-  std::optional<perception::PerceptionFrame> pending_perception_;
-  std::optional<perception::PerceptionFrame> last_tracked_perception_;
+  std::shared_ptr<const perception::PerceptionFrame> pending_perception_;
+  std::shared_ptr<const perception::PerceptionFrame> last_tracked_perception_;
   std::vector<Clock::time_point> recent_frames_;  // for the frame rate
 
   // Tracker thread -> publisher thread.
