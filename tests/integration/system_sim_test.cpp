@@ -97,9 +97,10 @@ TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
   EXPECT_GE(static_cast<double>(r.poses.size()), 0.98 * after);
   auto err = eval::evaluate(r.poses, ground_truth(seq), {});
   ASSERT_TRUE(err.ok()) << err.error().message;
-  // Sim3-aligned ATE against exact ground truth, relative to the path flown. Measured: 2.1% of
-  // the path over these 8 s (the target, 0.5%, is not reached yet: see README).
-  EXPECT_LT(err->ate.rmse, 0.03 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+  // Sim3-aligned ATE against exact ground truth, relative to the path flown. Measured: 0.71% of
+  // the path over these 8 s (2.8% before the coarse stage yielded to a good prediction; the
+  // whole 24 s flight: 0.46%, the target being 0.5%).
+  EXPECT_LT(err->ate.rmse, 0.015 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
 }
 
 TEST(SystemSim, DeterministicModeGivesIdenticalTrajectories) {

@@ -117,6 +117,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("coarse_min_points", c.coarse_min_points);
   v("coarse_max_points", c.coarse_max_points);
   v("coarse_radius_px", c.coarse_radius_px);
+  v("coarse_min_correction_px", c.coarse_min_correction_px);
   v("fine_max_points", c.fine_max_points);
   v("fine_radius_px", c.fine_radius_px);
   v("fine_radius_after_coarse_px", c.fine_radius_after_coarse_px);

@@ -30,6 +30,7 @@ Status TrackerConfig::validate() const {
   if (fine_max_points < 10) return make_error("", "fine_max_points", "expected at least 10");
   if (!(fine_radius_px > 0) || !(coarse_radius_px > 0) || !(fine_radius_after_coarse_px > 0))
     return make_error("", "fine_radius_px", "expected positive search radii");
+  if (!(coarse_min_correction_px >= 0)) return make_error("", "coarse_min_correction_px", "expected >= 0");
   if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
   if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
@@ -146,15 +147,26 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       const int n = std::min<int>(static_cast<int>(coarse.size()), config_.coarse_max_points * (after_recovery ? 2 : 1));
       const double radius = config_.coarse_radius_px * (after_recovery ? 2.0 : 1.0);
       std::vector<PoseMeasurement> ms;
+      std::vector<double> shifts;
       for (int k = 0; k < n; ++k) {
         const auto& c = cands[coarse[static_cast<size_t>(k)]];
         const auto& p = snap.points[c.point];
         const auto* src = source_of(p);
         if (!src) continue;
         const auto hit = map::find_point(c.pred, p, *src, f, radius, config_.find);
-        if (hit) ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
+        if (!hit) continue;
+        ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
+        shifts.push_back((hit->uv - c.pred.uv).norm());
       }
-      if (static_cast<int>(ms.size()) >= config_.coarse_min_points / 2) {
+      // The coarse pose (few points, coarse levels) is less precise than a good prediction: when
+      // the coarse matches sit where the motion model put them, the fine stage starts from the
+      // prediction with its full radius (after a recovery the prediction is a guess: always use it).
+      bool prediction_holds = false;
+      if (!after_recovery && !shifts.empty()) {
+        std::nth_element(shifts.begin(), shifts.begin() + static_cast<std::ptrdiff_t>(shifts.size() / 2), shifts.end());
+        prediction_holds = shifts[shifts.size() / 2] < config_.coarse_min_correction_px;
+      }
+      if (!prediction_holds && static_cast<int>(ms.size()) >= config_.coarse_min_points / 2) {
         const auto upd = update_pose(camera_, T_pred, ms, config_.pose);
         if (upd.inliers >= 6) {
           a.T_c_w = upd.T_c_w;
@@ -166,7 +178,8 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     }
   }
 
-  // Fine stage: up to fine_max_points, every level.
+  // Fine stage: up to fine_max_points, every level, from the pose in `a` (cands predicted there).
+  auto fine = [&](Attempt a, double fine_radius) {
   std::vector<size_t> order(cands.size());
   for (size_t k = 0; k < order.size(); ++k) order[k] = k;
   if (static_cast<int>(order.size()) > config_.fine_max_points) {
@@ -206,6 +219,8 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   }
   a.quality = assess(a, false);
   return a;
+  };
+  return fine(a, fine_radius);
 }
 
 bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const {

@@ -47,6 +47,9 @@ struct TrackerConfig {
   int coarse_min_points = 20;   ///< fewer usable coarse points: skip the coarse stage
   int coarse_max_points = 60;   ///< PTAM: 20..60 (the paper says 50)
   double coarse_radius_px = 30; ///< level-0 pixels (doubled after a relocalisation)
+  /// The coarse pose is used only when the median shift of the coarse matches from their
+  /// predicted positions is at least this (level-0 px); below it the prediction is better.
+  double coarse_min_correction_px = 3;
   int fine_max_points = 1000;
   double fine_radius_px = 10;               ///< level-0 pixels
   double fine_radius_after_coarse_px = 5;   ///< PTAM: 5 once the coarse stage has corrected the pose
