@@ -1,4 +1,5 @@
 // End-to-end runs of the PTAM core on short simulated flights with exact ground truth.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -22,9 +23,11 @@ struct RunResult {
   std::string trajectory_text;  // exact text, for determinism checks
 };
 
-// Renders `flight` of the meeting room (normal light) once per test binary into a cache folder.
-std::filesystem::path simulated(const std::string& flight, int max_frames, const std::vector<std::pair<double, double>>& blackouts = {}) {
+// Renders `flight` of the meeting room once per test binary into a cache folder.
+std::filesystem::path simulated(const std::string& flight, int max_frames, const std::vector<std::pair<double, double>>& blackouts = {},
+                                sim::LightMode light = sim::LightMode::kNormal) {
   std::string name = "aeroptam_systest_" + flight + "_" + std::to_string(max_frames);
+  if (light == sim::LightMode::kDim) name += "_dim";
   for (const auto& b : blackouts) name += "_b" + std::to_string(static_cast<int>(b.first * 10));
   const auto dir = std::filesystem::temp_directory_path() / name;
   if (std::filesystem::exists(dir / "frames.txt")) return dir;
@@ -35,7 +38,7 @@ std::filesystem::path simulated(const std::string& flight, int max_frames, const
   auto cam = sim::default_camera("radtan");
   EXPECT_TRUE(cam.ok());
   sim::SequenceOptions opt;
-  opt.light = sim::LightMode::kNormal;
+  opt.light = light;
   opt.max_frames = max_frames;
   opt.blackouts = blackouts;
   const auto tmp = dir.string() + ".tmp";
@@ -46,7 +49,8 @@ std::filesystem::path simulated(const std::string& flight, int max_frames, const
   return dir;
 }
 
-RunResult run_system(const std::filesystem::path& seq, const system::SystemConfig& cfg) {
+// Runs the system on `seq`, from frame `skip` on (the frames before it are read and dropped).
+RunResult run_system(const std::filesystem::path& seq, const system::SystemConfig& cfg, int skip = 0) {
   RunResult out;
   auto input = io::open_input(seq.string(), std::nullopt);
   EXPECT_TRUE(input.ok()) << (input.ok() ? "" : input.error().message);
@@ -57,6 +61,10 @@ RunResult run_system(const std::filesystem::path& seq, const system::SystemConfi
     auto f = input->source->next();
     EXPECT_TRUE(f.ok());
     if (!f.ok() || !f->has_value()) break;
+    if (skip > 0) {
+      --skip;
+      continue;
+    }
     const auto r = (*sys)->process((*f)->grey, (*f)->t_s);
     if (r.T_c_w) {
       const SE3 T_w_c = r.T_c_w->inverse();
@@ -224,6 +232,77 @@ TEST(SystemSim, RecoversWithinTenFramesAfterOneSecondOfBlackFrames) {
   ASSERT_GE(back, 210);
   EXPECT_LE(back, 220);
   EXPECT_GE((*sys)->relocalisations(), 1);
+}
+
+// Issue 5: the dim meeting room (the paper's setting), first 8 s of the approach to the chairs.
+system::SystemConfig with_policy(fast::FastPolicy policy) {
+  auto cfg = deterministic_config();
+  cfg.tracker.corner_policy.policy = policy;
+  return cfg;
+}
+
+double good_fraction(const std::vector<tracking::FrameResult>& results) {
+  int from = -1, good = 0;
+  for (size_t i = 0; i < results.size(); ++i) {
+    if (from < 0 && results[i].T_c_w) from = static_cast<int>(i);
+    if (from >= 0 && results[i].status == tracking::TrackingStatus::kGood) ++good;
+  }
+  return from < 0 ? 0.0 : static_cast<double>(good) / static_cast<double>(results.size() - static_cast<size_t>(from));
+}
+
+std::vector<tracking::FrameResult> run_results(const std::filesystem::path& seq, const system::SystemConfig& cfg) {
+  std::vector<tracking::FrameResult> out;
+  auto input = io::open_input(seq.string(), std::nullopt);
+  EXPECT_TRUE(input.ok());
+  if (!input.ok()) return out;
+  auto sys = system::System::create(input->calibration->camera, cfg);
+  EXPECT_TRUE(sys.ok());
+  while (true) {
+    auto f = input->source->next();
+    EXPECT_TRUE(f.ok());
+    if (!f.ok() || !f->has_value()) break;
+    out.push_back((*sys)->process((*f)->grey, (*f)->t_s));
+  }
+  (*sys)->finish();
+  return out;
+}
+
+TEST(SystemSimDim, AdaptiveThresholdsKeepTrackingGoodWhereFixedOnesFail) {
+  const auto seq = simulated("approach-chairs", 240, {}, sim::LightMode::kDim);
+  const auto adaptive = run_results(seq, with_policy(fast::FastPolicy::adaptive));
+  const auto fixed = run_results(seq, with_policy(fast::FastPolicy::fixed));
+  ASSERT_EQ(adaptive.size(), 240u);
+  ASSERT_EQ(fixed.size(), 240u);
+  auto posed = [](const std::vector<tracking::FrameResult>& rs) {
+    return std::count_if(rs.begin(), rs.end(), [](const tracking::FrameResult& r) { return r.T_c_w.has_value(); });
+  };
+  // Measured: adaptive 210 of 240 frames with a pose (all after initialising at frame 30), every
+  // one of them GOOD; PTAM's fixed thresholds 159, none GOOD, 24 % lost.
+  EXPECT_GE(posed(adaptive), 200);
+  EXPECT_GE(good_fraction(adaptive), 0.95);
+  EXPECT_LT(posed(fixed), posed(adaptive) - 30);
+  EXPECT_LT(good_fraction(fixed), 0.5);
+  // And the adaptive map is the more accurate one (measured 4.1 % of the path vs 12.6 %).
+  std::vector<io::StampedPose> poses;
+  for (const auto& r : adaptive)
+    if (r.T_c_w) poses.push_back({r.t, r.T_c_w->inverse()});
+  auto err = eval::evaluate(poses, ground_truth(seq), {});
+  ASSERT_TRUE(err.ok()) << err.error().message;
+  EXPECT_LT(err->ate.rmse, 0.07 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+}
+
+TEST(SystemSimDim, InitialisesFromAStartInTheHover) {
+  // Started at frame 90 (3 s: hovering before the flight to the chairs), the reference frame is
+  // taken in the hover and its trails gain little parallax once the forward flight begins (the
+  // ones that would leave the image first). The initialiser restarts its reference once half of
+  // the trails are gone and initialises within 2.5 s (measured: at frame 132, 42 frames in).
+  const auto seq = simulated("approach-chairs", 240, {}, sim::LightMode::kDim);
+  const auto r = run_system(seq, deterministic_config(), 90);
+  ASSERT_EQ(r.frames, 150);
+  ASSERT_GE(r.first_tracked, 0) << "did not initialise";
+  // Without the restart: frame 192, 102 frames in.
+  EXPECT_LT(r.first_tracked, 75);
+  EXPECT_GE(static_cast<double>(r.poses.size()), 0.9 * (r.frames - r.first_tracked));
 }
 }  // namespace
 }  // namespace aeroptam

@@ -24,9 +24,9 @@ LevelCounts counts(int a, int b, int c, int d) { return LevelCounts{{a, b, c, d}
 TEST(AdaptiveFastConfig, DefaultsAreValidAndDocumented) {
   const AdaptiveFastConfig c;
   EXPECT_TRUE(c.validate().ok());
-  EXPECT_EQ(c.num_i, (PerLevel{1000, 500, 250, 125}));
+  EXPECT_EQ(c.num_i, (PerLevel{4000, 1000, 400, 150}));
   EXPECT_EQ(c.thresh_i, (LevelThresholds{10, 15, 15, 10}));
-  EXPECT_EQ(c.min_thresh_i, (LevelThresholds{5, 4, 3, 3}));
+  EXPECT_EQ(c.min_thresh_i, (LevelThresholds{3, 3, 2, 2}));
   EXPECT_EQ(c.max_thresh_i, (LevelThresholds{10, 15, 15, 10}));
   EXPECT_EQ(c.least_num, 150);
   EXPECT_EQ(c.step_policy, StepPolicy::proportional);
@@ -53,7 +53,7 @@ TEST(AdaptiveFastConfig, ValidateNamesTheBadField) {
       {[](AdaptiveFastConfig& c) { c.max_rounds = 0; }, "fast.adaptive.max_rounds"},
   };
   for (const Case& k : cases) {
-    AdaptiveFastConfig c;
+    AdaptiveFastConfig c = testing::hand_config();
     k.mutate(c);
     const Status s = c.validate();
     ASSERT_FALSE(s.ok()) << k.field;
@@ -63,11 +63,11 @@ TEST(AdaptiveFastConfig, ValidateNamesTheBadField) {
 }
 
 TEST(AdaptiveFastConfig, TargetsScaleWithImageArea) {
-  const AdaptiveFastConfig c = scale_targets_to_image(AdaptiveFastConfig{}, 640, 360);
+  const AdaptiveFastConfig c = scale_targets_to_image(testing::hand_config(), 640, 360);
   EXPECT_EQ(c.num_i, (PerLevel{750, 375, 188, 94}));
   EXPECT_EQ(c.least_num, 113);
   EXPECT_EQ(scale_targets_to_image(AdaptiveFastConfig{}, 640, 480).num_i, AdaptiveFastConfig{}.num_i);
-  AdaptiveFastConfig off;
+  AdaptiveFastConfig off = testing::hand_config();
   off.num_i[3] = 0;
   EXPECT_EQ(scale_targets_to_image(off, 64, 48).num_i[3], 0);  // off stays off
   EXPECT_EQ(scale_targets_to_image(off, 64, 48).num_i[2], 3);  // 250 / 100 = 2.5 -> 3
@@ -88,7 +88,7 @@ TEST(StepPolicy, NamesRoundTripAndErrorsNameTheField) {
 // The step rule
 
 TEST(LoweredThreshold, ProportionalRuleByHand) {
-  const AdaptiveFastConfig c;  // gamma 0.5, min_factor 0.5, num 1000/500/250/125, floors 5/4/3/3
+  const AdaptiveFastConfig c = testing::hand_config();  // gamma 0.5, min_factor 0.5, num 1000/500/250/125, floors 5/4/3/3
   EXPECT_EQ(lowered_threshold(c, 0, 10, 0), 5);      // factor clamped to 0.5
   EXPECT_EQ(lowered_threshold(c, 0, 10, 100), 5);    // sqrt(0.1) = 0.316 -> 0.5
   EXPECT_EQ(lowered_threshold(c, 0, 10, 250), 5);    // sqrt(0.25) = 0.5 exactly
@@ -110,7 +110,7 @@ TEST(LoweredThreshold, ProportionalRuleByHand) {
 }
 
 TEST(LoweredThreshold, FixedStepRuleByHand) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.step_policy = StepPolicy::fixed_step;
   EXPECT_EQ(lowered_threshold(c, 0, 10, 0), 9);
   EXPECT_EQ(lowered_threshold(c, 0, 10, 999), 9);
@@ -124,7 +124,7 @@ TEST(LoweredThreshold, FixedStepRuleByHand) {
 // The per-frame protocol, driven by hand (no image)
 
 TEST(AdaptiveThresholds, NonCandidateFrameKeepsThresholds) {
-  AdaptiveThresholds p;
+  AdaptiveThresholds p(testing::hand_config());
   p.update(counts(0, 0, 0, 0), /*is_keyframe_candidate=*/false);
   EXPECT_FALSE(p.wants_redetect());
   EXPECT_EQ(p.thresholds(), image::kPtamFastThresholds);
@@ -134,7 +134,7 @@ TEST(AdaptiveThresholds, NonCandidateFrameKeepsThresholds) {
 }
 
 TEST(AdaptiveThresholds, CandidateFrameLowersUntilTargetsAreMet) {
-  AdaptiveThresholds p;
+  AdaptiveThresholds p(testing::hand_config());
   p.update(counts(0, 100, 200, 124), true);  // every level short of 1000/500/250/125
   EXPECT_TRUE(p.wants_redetect());
   // 10 * 0.5; 15 * max(0.5, sqrt(0.2) = 0.447) = 7.5; 15 * sqrt(0.8) = 13.4; 10 * sqrt(0.992) = 9.96
@@ -162,7 +162,7 @@ TEST(AdaptiveThresholds, CandidateFrameLowersUntilTargetsAreMet) {
 }
 
 TEST(AdaptiveThresholds, FloorsEndTheLoop) {
-  AdaptiveThresholds p;
+  AdaptiveThresholds p(testing::hand_config());
   const LevelCounts none = counts(0, 0, 0, 0);
   p.update(none, true);
   EXPECT_EQ(p.thresholds(), (LevelThresholds{5, 7, 7, 5}));
@@ -177,7 +177,7 @@ TEST(AdaptiveThresholds, FloorsEndTheLoop) {
 }
 
 TEST(AdaptiveThresholds, MaxRoundsBoundsOneFrameAndTheNextFrameContinues) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.step_policy = StepPolicy::fixed_step;
   c.max_rounds = 3;
   AdaptiveThresholds p(c);
@@ -196,7 +196,7 @@ TEST(AdaptiveThresholds, MaxRoundsBoundsOneFrameAndTheNextFrameContinues) {
 }
 
 TEST(AdaptiveThresholds, ZeroTargetSwitchesALevelOff) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.num_i = {1000, 500, 0, 0};  // a two-level pyramid
   AdaptiveThresholds p(c);
   p.update(counts(2000, 1000, 0, 0), true);
@@ -205,7 +205,7 @@ TEST(AdaptiveThresholds, ZeroTargetSwitchesALevelOff) {
 }
 
 TEST(AdaptiveThresholds, LeastNumClassifiesOnLevelsZeroAndOne) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.least_num = 150;
   const AdaptiveThresholds p(c);
   EXPECT_FALSE(p.is_keyframe_candidate(counts(100, 49, 5000, 5000)));  // levels 2-3 do not count
@@ -215,7 +215,7 @@ TEST(AdaptiveThresholds, LeastNumClassifiesOnLevelsZeroAndOne) {
 }
 
 TEST(AdaptiveThresholds, LeastNumIsTestedOnTheFinalCountsByDefault) {
-  AdaptiveThresholds p;
+  AdaptiveThresholds p(testing::hand_config());
   p.update(counts(60, 40, 300, 200), true);  // 100 < least_num 150: lowered all the same
   EXPECT_TRUE(p.wants_redetect());
   p.update(counts(1100, 600, 300, 200), true);
@@ -224,7 +224,7 @@ TEST(AdaptiveThresholds, LeastNumIsTestedOnTheFinalCountsByDefault) {
 }
 
 TEST(AdaptiveThresholds, PaperLiteralOrderSkipsTheLoopBelowLeastNum) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.least_num_before_adapting = true;
   AdaptiveThresholds p(c);
   p.update(counts(60, 40, 300, 200), true);  // fails least_num: "return to keyframe acquisition"
@@ -239,7 +239,7 @@ TEST(AdaptiveThresholds, PaperLiteralOrderSkipsTheLoopBelowLeastNum) {
 }
 
 TEST(AdaptiveThresholds, ApplyEveryFrameLowersOnOrdinaryFrames) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.apply_every_frame = true;
   AdaptiveThresholds p(c);
   p.update(counts(0, 500, 250, 125), false);
@@ -248,7 +248,7 @@ TEST(AdaptiveThresholds, ApplyEveryFrameLowersOnOrdinaryFrames) {
 }
 
 TEST(AdaptiveThresholds, RaisesOneStepPerFrameUpToTheCeiling) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.thresh_i = {5, 4, 3, 3};
   AdaptiveThresholds p(c);
   const LevelCounts bright = counts(3001, 1501, 751, 375);  // level 3 exactly at 3 * 125: no raise
@@ -262,7 +262,7 @@ TEST(AdaptiveThresholds, RaisesOneStepPerFrameUpToTheCeiling) {
 }
 
 TEST(AdaptiveThresholds, RaiseOptions) {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.thresh_i = {5, 4, 3, 3};
   c.raise_every_frame = false;
   AdaptiveThresholds p(c);
@@ -282,7 +282,7 @@ TEST(AdaptiveThresholds, RaiseOptions) {
 }
 
 TEST(AdaptiveThresholds, ALevelLoweredInAFrameIsNotRaisedAtItsEnd) {
-  AdaptiveThresholds p;
+  AdaptiveThresholds p(testing::hand_config());
   p.update(counts(900, 5000, 5000, 5000), true);  // level 0 short; levels 1-3 flooded but at max
   EXPECT_TRUE(p.wants_redetect());
   EXPECT_EQ(p.thresholds(), (LevelThresholds{9, 15, 15, 10}));
@@ -294,7 +294,7 @@ TEST(AdaptiveThresholds, ALevelLoweredInAFrameIsNotRaisedAtItsEnd) {
 }
 
 TEST(AdaptiveThresholds, BeginFrameClosesAnInterruptedLoop) {
-  AdaptiveThresholds p;
+  AdaptiveThresholds p(testing::hand_config());
   p.update(counts(0, 500, 250, 125), true);
   ASSERT_TRUE(p.wants_redetect());  // a detector with max_redetect_rounds = 0 would stop here
   p.begin_frame();
@@ -347,7 +347,7 @@ TEST(AdaptiveWithImages, LadderCountsAreExact) {
 }
 
 AdaptiveFastConfig ladder_config() {
-  AdaptiveFastConfig c;
+  AdaptiveFastConfig c = testing::hand_config();
   c.num_i = {1000, 500, 150, 40};
   return c;
 }
@@ -435,7 +435,7 @@ void expect_follows_rule(const image::ImagePyramid& pyr, const AdaptiveFastConfi
 TEST(AdaptiveWithImages, DimTextureReachesTargetsWhereFixedThresholdsDoNot) {
   const testing::RandomChecker texture(7, 640, 480);
   const image::ImagePyramid dim = testing::pyramid_of(texture.render(128.0, 20.0));
-  const AdaptiveFastConfig c;  // defaults: num_i 1000, 500, 250, 125
+  const AdaptiveFastConfig c = testing::hand_config();  // num_i 1000, 500, 250, 125
   Harness h(c);
   const std::vector<Round> log = h.frame(dim, true);
   expect_follows_rule(dim, c, log);
@@ -459,7 +459,7 @@ TEST(AdaptiveWithImages, ThresholdsPersistRiseWhenContrastReturnsAndFallAgain) {
   const testing::RandomChecker texture(11, 640, 480);
   const image::ImagePyramid dim = testing::pyramid_of(texture.render(60.0, 20.0));
   const image::ImagePyramid bright = testing::pyramid_of(texture.render(128.0, 100.0));
-  const AdaptiveFastConfig c;
+  const AdaptiveFastConfig c = testing::hand_config();
   Harness h(c);
   expect_follows_rule(dim, c, h.frame(dim, true));
   const LevelThresholds adapted = h.policy.last_frame().final_thresholds;
@@ -505,7 +505,7 @@ TEST(AdaptiveWithImages, NoisyDimTextureStaysAboveTheNoiseFloor) {
   // A dim texture with sensor noise sigma = 2: the floors keep the detector out of the noise.
   const testing::RandomChecker texture(5, 640, 480);
   const image::ImagePyramid pyr = testing::pyramid_of(testing::add_noise(texture.render(40.0, 8.0), 2.0, 99));
-  const AdaptiveFastConfig c;
+  const AdaptiveFastConfig c = testing::hand_config();
   Harness h(c);
   const std::vector<Round> log = h.frame(pyr, true);
   expect_follows_rule(pyr, c, log);

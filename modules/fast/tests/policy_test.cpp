@@ -95,12 +95,13 @@ TEST(CornerDetector, CreateRejectsBadConfigs) {
 TEST(CornerDetector, AllSchemesOnADimFrame) {
   const testing::RandomChecker texture(7, 640, 480);
   const image::ImagePyramid dim = testing::pyramid_of(texture.render(128.0, 20.0));
-  const AdaptiveFastConfig defaults;
+  const AdaptiveFastConfig defaults = testing::hand_config();
   LevelCounts got[4];
   const FastPolicy schemes[4] = {FastPolicy::fixed, FastPolicy::adaptive, FastPolicy::ethz, FastPolicy::orb_grid};
   for (int s = 0; s < 4; ++s) {
     FastPolicyConfig c;
     c.policy = schemes[s];
+    c.adaptive = defaults;
     Result<CornerDetector> det = CornerDetector::create(c);
     ASSERT_TRUE(det.ok());
     EXPECT_EQ(det->policy(), schemes[s]);
@@ -145,7 +146,9 @@ TEST(CornerDetector, MarksFrameBoundariesEvenWhenTheDetectorStopsTheLoopEarly) {
   const image::ImagePyramid pyr = testing::pyramid_of(testing::contrast_ladder(std::vector<int>(70, 3)));
   image::FastConfig fc;
   fc.max_redetect_rounds = 0;  // one round per frame: the policy's loop is cut after round 1
-  Result<CornerDetector> det = CornerDetector::create(FastPolicyConfig{}, fc);
+  FastPolicyConfig pc;
+  pc.adaptive = testing::hand_config();
+  Result<CornerDetector> det = CornerDetector::create(pc, fc);
   ASSERT_TRUE(det.ok());
   image::FrameCorners corners;
   det->detect(pyr, corners, true);

@@ -7,10 +7,20 @@
 
 #include <opencv2/core.hpp>
 
+#include "aeroptam/fast/adaptive_thresholds.hpp"
 #include "aeroptam/image/fast_detector.hpp"
 #include "aeroptam/image/pyramid.hpp"
 
 namespace aeroptam::fast::testing {
+
+/// The step-logic tests work out their expected thresholds by hand from these targets and
+/// floors (the first defaults), so they pin them instead of following the defaults.
+inline AdaptiveFastConfig hand_config() {
+  AdaptiveFastConfig c;
+  c.num_i = {1000, 500, 250, 125};
+  c.min_thresh_i = {5, 4, 3, 3};
+  return c;
+}
 
 /// One detection round as seen by the policy: the thresholds used and the counts they gave.
 struct Round {

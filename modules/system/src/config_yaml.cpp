@@ -94,6 +94,7 @@ void visit_fields(V& v, tracking::InitialiserConfig& c) {
   v("klt_window", c.klt_window);
   v("klt_levels", c.klt_levels);
   v("max_attempts_per_reference", c.max_attempts_per_reference);
+  v("restart_surviving_fraction", c.restart_surviving_fraction);
   v.section("two_view", [&](auto& sub) { visit_fields(sub, c.two_view); });
 }
 template <class V>

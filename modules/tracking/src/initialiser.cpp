@@ -12,6 +12,8 @@ Status InitialiserConfig::validate() const {
   if (min_trails < 8) return make_error("", "initialiser.min_trails", "expected at least 8");
   if (!(min_median_motion_px > 0)) return make_error("", "initialiser.min_median_motion_px", "expected > 0");
   if (!(max_fb_error_px > 0)) return make_error("", "initialiser.max_fb_error_px", "expected > 0");
+  if (!(restart_surviving_fraction >= 0 && restart_surviving_fraction < 1))
+    return make_error("", "initialiser.restart_surviving_fraction", "expected 0 <= value < 1");
   if (klt_window < 5 || klt_levels < 0) return make_error("", "initialiser.klt_window", "expected >= 5");
   return two_view.validate();
 }
@@ -43,6 +45,7 @@ void Initialiser::start_reference(const std::shared_ptr<map::FrameFeatures>& fra
   previous_ = img;
   origin_ = corners;
   current_ = corners;
+  reference_corners_ = corners.size();
   next_attempt_motion_px_ = config_.min_median_motion_px;
 }
 
@@ -107,7 +110,9 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
     ++attempts_;
     next_attempt_motion_px_ = median_motion + config_.retry_motion_step_px;
     status = "initialising: two-view refused: " + tv.error().message;
-    if (attempts_ >= config_.max_attempts_per_reference) start_reference(frame);
+    if (attempts_ >= config_.max_attempts_per_reference ||
+        static_cast<double>(current_.size()) < config_.restart_surviving_fraction * static_cast<double>(reference_corners_))
+      start_reference(frame);
     return std::nullopt;
   }
   map::InitialMapProposal p;

@@ -76,18 +76,24 @@ Result<StepPolicy> parse_step_policy(std::string_view text, const std::string& f
 /// image size (by area).
 struct AdaptiveFastConfig {
   /// Target corner counts num_i per level: FAST should find at least this many. 0 switches level
-  /// i's control off (use it for levels the pyramid does not have). Default 1000, 500, 250, 125 for
-  /// 640x480: ~3.3 corners per 1000 px^2 on level 0, doubling in density per level (coarse levels
-  /// keep more structure per pixel; the same /2^level shape as ethzasl_ptam's targets). On our real
-  /// sequences dimmed to 25 % these are reached at thresholds 7-12 on every level, above the floors.
-  PerLevel num_i{1000, 500, 250, 125};
+  /// i's control off (use it for levels the pyramid does not have). Default 4000, 1000, 400, 150
+  /// for 640x480 (3000, 750, 300, 112 at 640x360). Chosen by measurement (bench/fast_study.sh):
+  /// the patch search only looks at FAST corners, so a map point is found only where a corner
+  /// fired; in the dim meeting room 1000, 500, 250, 125 left 0.39 of the frames GOOD, these keep
+  /// 1.00 (ATE 19 % -> 6.6 % of the path). Bright scenes are above them at PTAM's thresholds (the
+  /// real clips have 14k-22k level-0 corners, the simulated survey 4.3k at 640x360) and are left
+  /// alone; level 0 of the normal-light meeting room (2.8k) gets a lower threshold and tracks the
+  /// whole approach (554 vs 200 frames, and less error on the frames both track).
+  PerLevel num_i{4000, 1000, 400, 150};
   /// Initial thresholds thresh_i: PTAM's 10, 15, 15, 10.
   LevelThresholds thresh_i = image::kPtamFastThresholds;
-  /// Floors min_thresh_i: the loop stops at these. Default 5, 4, 3, 3: on a flat image with
-  /// Gaussian sensor noise sigma = 2 grey levels (a dim, high-gain indoor camera) FAST-9 finds
-  /// 1249 / 243 / 42 noise corners on a 640x480 level 0 at thresholds 4 / 5 / 6; each pyramid level
-  /// halves the noise (2x2 averaging), so level 1 is noise-free from 4 and levels 2-3 from 3.
-  LevelThresholds min_thresh_i{5, 4, 3, 3};
+  /// Floors min_thresh_i: the loop stops at these. Default 3, 3, 2, 2. On a flat image with
+  /// Gaussian sensor noise sigma = 2 grey levels FAST-9 finds 1249 / 243 / 42 noise corners on a
+  /// 640x480 level 0 at thresholds 4 / 5 / 6, so low floors admit noise corners; but the loop stops
+  /// as soon as num_i is reached, and on noisy dim frames the noise itself reaches it above the
+  /// floor (the darkened real clips, noise sigma 4, stop at 4-7). Floors of 5, 4, 3, 3 kept the dim
+  /// meeting room at ~1000 level-0 corners, a third of the target: too few to track it well.
+  LevelThresholds min_thresh_i{3, 3, 2, 2};
   /// Ceilings for raising. Default = PTAM's thresholds: in a bright scene the policy returns to
   /// exactly PTAM's behaviour and never finds fewer corners than PTAM would.
   LevelThresholds max_thresh_i = image::kPtamFastThresholds;

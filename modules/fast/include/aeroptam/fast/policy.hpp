@@ -12,7 +12,7 @@
 //   fast:
 //     policy: adaptive            # fixed | adaptive | ethz | orb-grid
 //     fixed:    { thresh_i: [10, 15, 15, 10] }
-//     adaptive: { num_i: [1000, 500, 250, 125], thresh_i: [10, 15, 15, 10], min_thresh_i: [5, 4, 3, 3],
+//     adaptive: { num_i: [4000, 1000, 400, 150], thresh_i: [10, 15, 15, 10], min_thresh_i: [3, 3, 2, 2],
 //                 max_thresh_i: [10, 15, 15, 10], least_num: 150, step_policy: proportional, ... }
 //     ethz:     { max_patches_per_frame: 1000, adaptive_thrs_mult: 5, ... }
 //     orb_grid: { cell_size: 30, ini_th_fast: 20, min_th_fast: 7, nonmax_suppression: false }

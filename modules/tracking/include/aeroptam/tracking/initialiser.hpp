@@ -35,6 +35,10 @@ struct InitialiserConfig {
   /// Restart the reference after this many refused two-view attempts (the reference is
   /// probably bad: motion blur, a moving object).
   int max_attempts_per_reference = 12;
+  /// After a refusal, restart the reference when fewer than this fraction of its trails are left:
+  /// in forward flight the trails with parallax leave the image first and the survivors near
+  /// the focus of expansion will not gain any (0 = never).
+  double restart_surviving_fraction = 0.5;
   TwoViewConfig two_view;
   Status validate() const;
 };
@@ -64,6 +68,7 @@ class Initialiser {
   std::vector<cv::Point2f> current_;  // trail end (previous frame)
   double next_attempt_motion_px_ = 0;
   int attempts_ = 0;
+  size_t reference_corners_ = 0;  // trails started on the reference
 };
 
 }  // namespace aeroptam::tracking
