@@ -124,6 +124,19 @@ for entry in "${flights[@]}"; do
       printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$label" "$seq" "$kind" "$note" "$p" "$s" "$max" "$run" >> "$manifest"
     done
   done
+  # Accuracy on equal terms: every policy's start-0 poses at the timestamps fixed has a pose for
+  # (a policy that tracks more frames would otherwise be judged on a longer, harder flight).
+  fixed_traj="$out/runs/$label/fixed/s0/trajectory.txt"
+  if [[ -f "$seq/groundtruth.txt" && -s "$fixed_traj" ]]; then
+    for p in "${policies[@]}"; do
+      run="$out/runs/$label/$p/s0"
+      [[ -s "$run/trajectory.txt" ]] || continue
+      awk 'NR == FNR { if ($1 !~ /^#/) keep[$1] = 1; next } $1 ~ /^#/ || ($1 in keep)' \
+        "$fixed_traj" "$run/trajectory.txt" > "$run/trajectory_on_fixed_frames.txt"
+      "$bin" eval "$run/trajectory_on_fixed_frames.txt" "$seq/groundtruth.txt" --json > "$run/ate_on_fixed_frames.json" \
+        2>> "$run.stderr" || rm -f "$run/ate_on_fixed_frames.json"
+    done
+  fi
   for (( k = 1; k <= timing_repeats; ++k )); do
     for p in "${policies[@]}"; do
       run="$out/runs/$label/$p/timing$k"
@@ -201,6 +214,11 @@ def summarise(policy_runs):
         res["ate_rmse_m"], res["gt_path_length_m"], res["ate_matched"] = a["ate_rmse_m"], a["gt_path_length_m"], a["matched"]
     except (OSError, KeyError, ValueError):
         res["ate_rmse_m"] = res["gt_path_length_m"] = res["ate_matched"] = None
+    try:
+        a = json.load(open(os.path.join(r["run"], "ate_on_fixed_frames.json")))
+        res["ate_on_fixed_frames_m"], res["ate_on_fixed_frames_matched"] = a["ate_rmse_m"], a["matched"]
+    except (OSError, KeyError, ValueError):
+        res["ate_on_fixed_frames_m"] = res["ate_on_fixed_frames_matched"] = None
     return res
 
 def median(v):
@@ -230,11 +248,11 @@ def fmt(v, spec, none="–"):
     return none if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
 
 lines = ["| flight | policy | init | mean time to init (s) | tracked/extracted L0 | L1 | L2 | L3 | good | dodgy | lost | "
-         "tracked frames | ATE / path (m) | median ms | extra ms |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "tracked frames | ATE / path (m) | ATE on fixed's frames (m) | median ms | extra ms |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 for f in flights.values():
     if f["kind"] == "absent":
-        lines.append(f"| {f['label']} | – | {f['note']} |" + " |" * 12)
+        lines.append(f"| {f['label']} | – | {f['note']} |" + " |" * 13)
         continue
     for p in POLICIES:
         r = f["policies"].get(p)
@@ -244,7 +262,7 @@ for f in flights.values():
         ate = "–" if r["ate_rmse_m"] is None else f"{r['ate_rmse_m']:.3f} / {r['gt_path_length_m']:.2f}"
         lines.append(f"| {f['label']} | {p} | {r['init_success']}/{r['init_runs']} | {fmt(r['mean_time_to_init_s'], '.2f')} | "
                      f"{' | '.join(lv)} | {fmt(r['good'], '.2f')} | {fmt(r['dodgy'], '.2f')} | {fmt(r['lost'], '.2f')} | "
-                     f"{r['tracked_frames']}/{r['frames']} | {ate} | {fmt(r['median_ms'], '.2f')} | "
+                     f"{r['tracked_frames']}/{r['frames']} | {ate} | {fmt(r['ate_on_fixed_frames_m'], '.3f')} | {fmt(r['median_ms'], '.2f')} | "
                      f"{fmt(r['extra_ms_vs_fixed'], '+.2f')} |")
 notes = [
     "",
@@ -252,7 +270,8 @@ notes = [
     ") with a pose within the run's frames; mean time to init over the successful starts (t of the first pose - t of the start frame).",
     "tracked/extracted: mean per frame of the start-0 run over all its frames (found by the patch search / FAST corners given to the tracker).",
     "good/dodgy/lost: fractions of the start-0 run's frames from its first pose on. ATE / path: Sim(3)-aligned RMSE of the start-0 run "
-    "over its poses / length of the ground-truth path they cover (crazyflie ground truth is the drone's own drifting EKF).",
+    "over its poses / length of the ground-truth path they cover (crazyflie ground truth is the drone's own drifting EKF). "
+    "ATE on fixed's frames: the same, over only the frames the fixed policy has a pose for (accuracy on equal terms).",
     "median ms: median System::process time of the frames with a pose (good or dodgy; mapping inline, --deterministic), the "
     "fastest of the interleaved timing runs (load from other processes only adds time); extra ms: minus fixed's on the same flight.",
     f"Flights: " + "; ".join(f"{f['label']} ({f['note']})" for f in flights.values()) + ".",

@@ -24,6 +24,20 @@ struct Flight {
 };
 
 // One box of points at `centre`; the camera (looking along +x, z up) follows position(t).
+// The paper's rule (000_c343fcac66caaa4b.txt III.B): distance to the cluster centre, every
+// direction. The defaults (nearest point, corridor) are tested against it below.
+WarningConfig paper_warning() {
+  WarningConfig w;
+  w.distance = DistanceMode::kCentre;
+  w.corridor = false;
+  return w;
+}
+PerceptionConfig paper() {
+  PerceptionConfig c;
+  c.warning = paper_warning();
+  return c;
+}
+
 Flight fly(PerceptionConfig cfg, const Vec3& centre, int frames, const std::function<Vec3(double)>& position,
            std::vector<Vec3>* points_out = nullptr) {
   std::vector<Vec3> pts;
@@ -57,7 +71,7 @@ TEST(WarningScene, ApproachStartsExactlyWhenDistanceDropsBelowThreeTimesSpeed) {
   std::vector<Vec3> pts;
   const double v = 1.0;
   const Flight run = fly(
-      {}, box, 300, [&](double t) { return Vec3(v * t, 0, 1); }, &pts);
+      paper(), box, 300, [&](double t) { return Vec3(v * t, 0, 1); }, &pts);
   const Vec3 c = mean(pts);
   // The expected frame from the rule itself: first frame (with a speed) where d < 3 v.
   int expected = -1;
@@ -87,7 +101,7 @@ TEST(WarningScene, RetreatEndsPerTheHysteresisRule) {
   std::vector<Vec3> pts;
   const double v = 1.0;
   const Flight run = fly(
-      {}, box, 150, [&](double t) { return Vec3(8.5 - v * t, 0, 1); }, &pts);
+      paper(), box, 150, [&](double t) { return Vec3(8.5 - v * t, 0, 1); }, &pts);
   const Vec3 c = mean(pts);
   // Frame 0 has no speed; frame 1 (d ~ 1.5 < 3) starts: the paper's rule ignores the direction.
   ASSERT_EQ(run.events.size(), 2u);
@@ -107,7 +121,7 @@ TEST(WarningScene, RetreatEndsPerTheHysteresisRule) {
   EXPECT_NEAR(run.events[1].min_distance, (c - run.camera[1]).norm(), 1e-9);
 
   // With require_closing, moving away never warns.
-  PerceptionConfig closing;
+  PerceptionConfig closing = paper();
   closing.warning.require_closing = true;
   EXPECT_TRUE(fly(closing, box, 150, [&](double t) { return Vec3(8.5 - v * t, 0, 1); }).events.empty());
 }
@@ -116,13 +130,13 @@ TEST(WarningScene, PassByWarnsOnlyWithoutCorridor) {
   const Vec3 box(10, 0, 1);
   const double v = 1.0;
   auto path = [&](double t) { return Vec3(v * t, 2.0, 1); };  // passes 2 units to the side
-  const Flight plain = fly({}, box, 600, path);
+  const Flight plain = fly(paper(), box, 600, path);
   ASSERT_GE(plain.events.size(), 2u);  // the paper's rule warns (d < 3 v near the pass)
   EXPECT_EQ(plain.events[0].kind, WarningEvent::Kind::kStart);
   EXPECT_EQ(plain.events[1].kind, WarningEvent::Kind::kEnd);
   // Corridor of +-30 degrees: at d = 3 the box is asin(2/3) = 42 degrees off the path, and the
   // angle only grows as the drone passes.
-  PerceptionConfig corridor;
+  PerceptionConfig corridor = paper();
   corridor.warning.corridor = true;
   const Flight c = fly(corridor, box, 600, path);
   EXPECT_TRUE(c.events.empty());
@@ -130,17 +144,36 @@ TEST(WarningScene, PassByWarnsOnlyWithoutCorridor) {
     for (const auto& o : f.obstacles) EXPECT_FALSE(o.in_corridor && o.distance_centre < 3.0);
   // Head-on with the corridor on: same start as without.
   const Flight head = fly(corridor, box, 300, [&](double t) { return Vec3(v * t, 0, 1); });
-  const Flight head_plain = fly({}, box, 300, [&](double t) { return Vec3(v * t, 0, 1); });
+  const Flight head_plain = fly(paper(), box, 300, [&](double t) { return Vec3(v * t, 0, 1); });
   ASSERT_FALSE(head.events.empty());
   EXPECT_EQ(head.events[0].frame, head_plain.events[0].frame);
 }
 
+TEST(WarningScene, DefaultsWarnHeadOnNotOnAPassBy) {
+  // The defaults (nearest point, 30-degree corridor) against the paper's rule, the scenes of
+  // PassByWarnsOnlyWithoutCorridor: the head-on approach warns (earlier than the paper's rule, the
+  // nearest point being closer than the centre), the pass-by does not.
+  const Vec3 box(10, 2, 1);
+  const double v = 1.0;
+  const WarningConfig defaults;
+  EXPECT_EQ(defaults.distance, DistanceMode::kNearest);
+  EXPECT_TRUE(defaults.corridor);
+  const Flight pass = fly({}, box, 600, [&](double t) { return Vec3(v * t, 0, 1); });
+  EXPECT_TRUE(pass.events.empty());
+  const Vec3 ahead(10, 0, 1);
+  const Flight head = fly({}, ahead, 300, [&](double t) { return Vec3(v * t, 0, 1); });
+  const Flight head_paper = fly(paper(), ahead, 300, [&](double t) { return Vec3(v * t, 0, 1); });
+  ASSERT_FALSE(head.events.empty());
+  ASSERT_FALSE(head_paper.events.empty());
+  EXPECT_LT(head.events.front().t, head_paper.events.front().t);
+}
+
 TEST(WarningScene, NearestPointModeStartsEarlierForABigObstacle) {
   const Vec3 box(10, 0, 1);
-  PerceptionConfig nearest;
+  PerceptionConfig nearest = paper();
   nearest.warning.distance = DistanceMode::kNearest;
   auto path = [](double t) { return Vec3(t, 0, 1); };
-  const Flight a = fly({}, box, 300, path);
+  const Flight a = fly(paper(), box, 300, path);
   const Flight b = fly(nearest, box, 300, path);
   ASSERT_FALSE(a.events.empty());
   ASSERT_FALSE(b.events.empty());
@@ -152,7 +185,7 @@ TEST(WarningScene, NearestPointModeStartsEarlierForABigObstacle) {
 TEST(WarningScene, StoppingEndsTheWarningAndNothingFlickers) {
   const Vec3 box(10, 0, 1);
   // Approach at 1 unit/s for 8 s, then hover 2 units from the box for 3 s.
-  const Flight run = fly({}, box, 330, [](double t) { return Vec3(std::min(t, 8.0), 0, 1); });
+  const Flight run = fly(paper(), box, 330, [](double t) { return Vec3(std::min(t, 8.0), 0, 1); });
   ASSERT_EQ(run.events.size(), 2u);
   EXPECT_EQ(run.events[0].kind, WarningEvent::Kind::kStart);
   EXPECT_EQ(run.events[1].kind, WarningEvent::Kind::kEnd);
@@ -175,7 +208,7 @@ Obstacle at(int id, double d) {
 }
 
 TEST(WarningEngine, NoFlickerBetweenThresholds) {
-  WarningEngine e;  // f = 3, h = 0.5, clear_frames = 3
+  WarningEngine e(paper_warning());  // f = 3, h = 0.5, clear_frames = 3
   const std::vector<double> d = {3.2, 2.95, 3.05, 2.9, 3.3, 3.49, 3.6, 3.4, 3.6, 3.7, 3.8, 2.9};
   std::vector<std::pair<int, WarningEvent::Kind>> got;
   for (size_t i = 0; i < d.size(); ++i) {
@@ -191,7 +224,7 @@ TEST(WarningEngine, NoFlickerBetweenThresholds) {
 }
 
 TEST(WarningEngine, LostObstacleEndsAfterClearFramesAndStartFramesDelay) {
-  WarningConfig c;
+  WarningConfig c = paper_warning();
   c.start_frames = 2;
   WarningEngine e(c);
   std::vector<Obstacle> obs = {at(1, 2.0)};
@@ -233,7 +266,7 @@ TEST(WarningScene, TrackingLostEndsActiveWarningsAfterTheTimeout) {
   // Approach a box at 1 m/s until the warning is on, then frames without a pose.
   std::vector<Vec3> pts;
   testing_scenes::box_points(Vec3(10, 0, 1), Vec3(0.3, 0.3, 0.4), 200, 1, pts);
-  PerceptionConfig cfg;
+  PerceptionConfig cfg = paper();
   cfg.detector.kmeans.k_choice = KChoice::kFixed;
   cfg.detector.kmeans.k_fixed = 1;
   ASSERT_DOUBLE_EQ(cfg.warning.tracking_lost_timeout_s, 1.0);
@@ -274,7 +307,7 @@ TEST(WarningScene, TrackingLostEndsActiveWarningsAfterTheTimeout) {
   }
   EXPECT_TRUE(keep.untracked(t_last + 100.0, i).empty());
   EXPECT_EQ(keep.finish(t_last + 100.0, i + 1).size(), 1u);
-  PerceptionConfig bad;
+  PerceptionConfig bad = paper();
   bad.warning.tracking_lost_timeout_s = -1;
   EXPECT_FALSE(bad.validate().ok());
 }

@@ -22,6 +22,14 @@
 // Corridor mode counts only obstacles whose horizontal bearing is within corridor_half_angle_deg
 // of the horizontal velocity (Obstacle::in_corridor, filled by Perception).
 //
+// Defaults: nearest point + corridor (30 degrees), not the paper's rule (centre, every direction:
+// distance = kCentre, corridor = false). Measured on the eight simulated flights (README,
+// `aeroptam eval-obstacles`): the paper's rule warns about every close approach but 16-72 % of
+// the frames of five flights carry a false warning (obstacles beside and behind count); corridor
+// + centre cuts that to 0-27 % but misses the dim hallway's approach and warns late (the centre of
+// a big cluster is farther than its surface: 1.1 s lead in the dim meeting room); corridor +
+// nearest warns about all five approaches at least 2.8 s before the closest point.
+//
 // Lead time: the TTC predicted when the warning starts (distance / closing speed at that frame);
 // the evaluation measures the true lead time against ground truth.
 //
@@ -48,11 +56,11 @@ struct WarningConfig {
   double hysteresis_s = 0.5;
   int start_frames = 1;
   int clear_frames = 3;
-  DistanceMode distance = DistanceMode::kCentre;
-  bool corridor = false;
+  DistanceMode distance = DistanceMode::kNearest;
+  bool corridor = true;
   double corridor_half_angle_deg = 30.0;
   /// Warn only while the drone closes in on the obstacle (closing speed > 0). Off by default:
-  /// the paper's rule ignores the direction of motion (corridor mode is the usual remedy).
+  /// the corridor already leaves out what the drone flies away from.
   bool require_closing = false;
   /// Active warnings end (reason "tracking-lost") once no frame has been tracked for this long,
   /// s: without a pose there is no distance to show, and a warning frozen at its last value
