@@ -141,6 +141,7 @@ json obstacles_line(const PerceptionFrame& f) {
           {"frame", f.frame_index},
           {"detector", f.detector},
           {"map_points", f.map_points},
+          {"perception_ms", f.process_ms},
           {"camera_w_mu", vec(f.camera_w)},
           {"up_w", vec(f.up_w)},
           {"up_source", to_string(f.up_source)},

@@ -1,5 +1,6 @@
 #include "aeroptam/perception/perception.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -61,6 +62,7 @@ std::vector<WarningEvent> Perception::untracked(double t, int64_t frame) {
 }
 
 PerceptionFrame Perception::process(const PerceptionInput& input) {
+  const auto t0 = std::chrono::steady_clock::now();
   PerceptionFrame f;
   f.t = input.t;
   f.frame_index = input.frame_index;
@@ -115,6 +117,7 @@ PerceptionFrame Perception::process(const PerceptionInput& input) {
   f.events = warnings_.update(input.t, input.frame_index, f.horizontal_speed, f.obstacles,
                               f.metres_per_map_unit.value_or(0.0));
   f.active_warnings = warnings_.active_ids();
+  f.process_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return f;
 }
 

@@ -10,7 +10,7 @@
 // unknown), speeds "_mu_s", times "_s", angles "_deg". Non-finite numbers (an infinite TTC, a
 // field an image detector cannot measure) are written as null.
 //
-// obstacles.jsonl line: {"t","frame","detector","map_points","camera_w_mu":[3],"up_w":[3],
+// obstacles.jsonl line: {"t","frame","detector","map_points","perception_ms","camera_w_mu":[3],"up_w":[3],
 //   "up_source","velocity_w_mu_s":[3],"horizontal_speed_mu_s","horizontal_speed_m_s",
 //   "warning_thresh_mu","metres_per_map_unit","active_warnings":[ids],
 //   "obstacles":[{"id","points","centre_w_mu":[3],"box_min_w_mu":[3],"box_max_w_mu":[3],

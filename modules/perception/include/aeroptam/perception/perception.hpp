@@ -72,6 +72,7 @@ struct PerceptionFrame {
   double warning_thresh = 0.0;     ///< warning_factor_s x horizontal_speed, map units
   std::optional<double> metres_per_map_unit;
   size_t map_points = 0;             ///< points in the snapshot
+  double process_ms = 0.0;           ///< wall time of Perception::process for this frame
   std::vector<Obstacle> obstacles;   ///< suspicious obstacles (>= clu_thresh points)
   std::vector<WarningEvent> events;  ///< warnings started/ended at this frame
   std::vector<int> active_warnings;  ///< ids with an active warning after this frame
