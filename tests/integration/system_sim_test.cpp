@@ -21,6 +21,7 @@ struct RunResult {
   int frames = 0;
   int first_tracked = -1;
   std::string trajectory_text;  // exact text, for determinism checks
+  std::vector<tracking::FrameResult> results;  // every processed frame's result
 };
 
 // Renders `flight` of the meeting room once per test binary into a cache folder.
@@ -65,7 +66,7 @@ RunResult run_system(const std::filesystem::path& seq, const system::SystemConfi
       --skip;
       continue;
     }
-    const auto r = (*sys)->process((*f)->grey, (*f)->t_s);
+    const auto& r = out.results.emplace_back((*sys)->process((*f)->grey, (*f)->t_s));
     if (r.T_c_w) {
       const SE3 T_w_c = r.T_c_w->inverse();
       out.poses.push_back({(*f)->t_s, T_w_c});
@@ -250,27 +251,10 @@ double good_fraction(const std::vector<tracking::FrameResult>& results) {
   return from < 0 ? 0.0 : static_cast<double>(good) / static_cast<double>(results.size() - static_cast<size_t>(from));
 }
 
-std::vector<tracking::FrameResult> run_results(const std::filesystem::path& seq, const system::SystemConfig& cfg) {
-  std::vector<tracking::FrameResult> out;
-  auto input = io::open_input(seq.string(), std::nullopt);
-  EXPECT_TRUE(input.ok());
-  if (!input.ok()) return out;
-  auto sys = system::System::create(input->calibration->camera, cfg);
-  EXPECT_TRUE(sys.ok());
-  while (true) {
-    auto f = input->source->next();
-    EXPECT_TRUE(f.ok());
-    if (!f.ok() || !f->has_value()) break;
-    out.push_back((*sys)->process((*f)->grey, (*f)->t_s));
-  }
-  (*sys)->finish();
-  return out;
-}
-
 TEST(SystemSimDim, AdaptiveThresholdsKeepTrackingGoodWhereFixedOnesFail) {
   const auto seq = simulated("approach-chairs", 240, {}, sim::LightMode::kDim);
-  const auto adaptive = run_results(seq, with_policy(fast::FastPolicy::adaptive));
-  const auto fixed = run_results(seq, with_policy(fast::FastPolicy::fixed));
+  const auto adaptive = run_system(seq, with_policy(fast::FastPolicy::adaptive)).results;
+  const auto fixed = run_system(seq, with_policy(fast::FastPolicy::fixed)).results;
   ASSERT_EQ(adaptive.size(), 240u);
   ASSERT_EQ(fixed.size(), 240u);
   auto posed = [](const std::vector<tracking::FrameResult>& rs) {
