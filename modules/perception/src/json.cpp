@@ -231,6 +231,7 @@ json to_json(const PerceptionConfig& c) {
             {"distance", name_of(w.distance, kDistanceNames)},
             {"corridor", w.corridor},
             {"corridor_half_angle_deg", w.corridor_half_angle_deg},
+            {"corridor_half_angle_vertical_deg", w.corridor_half_angle_vertical_deg},
             {"require_closing", w.require_closing},
             {"tracking_lost_timeout_s", w.tracking_lost_timeout_s}}},
           {"scale",
@@ -317,6 +318,7 @@ Result<PerceptionConfig> perception_config_from_json(const json& j, const std::s
     r.get_enum("distance", w.distance, kDistanceNames);
     r.get("corridor", w.corridor);
     r.get("corridor_half_angle_deg", w.corridor_half_angle_deg);
+    r.get("corridor_half_angle_vertical_deg", w.corridor_half_angle_vertical_deg);
     r.get("require_closing", w.require_closing);
     r.get("tracking_lost_timeout_s", w.tracking_lost_timeout_s);
     r.finish();

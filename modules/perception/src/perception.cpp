@@ -106,7 +106,8 @@ PerceptionFrame Perception::process(const PerceptionInput& input) {
       o.ttc = o.closing_speed > 0.0 ? dist / o.closing_speed : std::numeric_limits<double>::infinity();
       const Vec3 los_h = los - los.dot(f.up_w) * f.up_w;
       const double nl = los_h.norm();
-      o.in_corridor = f.horizontal_speed > 0.0 && nl > 0.0 && los_h.dot(v_h) >= cos_corridor * nl * f.horizontal_speed;
+      o.in_corridor = f.horizontal_speed > 0.0 && nl > 0.0 && los_h.dot(v_h) >= cos_corridor * nl * f.horizontal_speed &&
+                      std::abs(o.elevation) <= config_.warning.corridor_half_angle_vertical_deg * kPi / 180.0;
     }
     if (f.metres_per_map_unit) {
       o.distance_centre_m = o.distance_centre * *f.metres_per_map_unit;

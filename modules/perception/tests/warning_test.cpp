@@ -168,6 +168,21 @@ TEST(WarningScene, DefaultsWarnHeadOnNotOnAPassBy) {
   EXPECT_LT(head.events.front().t, head_paper.events.front().t);
 }
 
+TEST(WarningScene, TheCorridorsVerticalHalfAngleIgnoresWhatIsFarBelowTheFlight) {
+  // A box 2.5 units below the flight level, straight ahead: flying over it, the distance falls
+  // under 3 v but its elevation stays steeper than -30 degrees whenever it is that close.
+  const Vec3 box(10, 0, -1.5);
+  const double v = 1.0;
+  auto path = [&](double t) { return Vec3(v * t, 0, 1); };
+  const Flight level = fly({}, box, 300, path);
+  EXPECT_TRUE(level.events.empty());
+  PerceptionConfig any_height;
+  any_height.warning.corridor_half_angle_vertical_deg = 180.0;
+  const Flight tall = fly(any_height, box, 300, path);
+  ASSERT_FALSE(tall.events.empty());
+  EXPECT_EQ(tall.events.front().kind, WarningEvent::Kind::kStart);
+}
+
 TEST(WarningScene, NearestPointModeStartsEarlierForABigObstacle) {
   const Vec3 box(10, 0, 1);
   PerceptionConfig nearest = paper();

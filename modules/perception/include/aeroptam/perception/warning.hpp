@@ -20,9 +20,10 @@
 // d is the distance to the cluster centre (the paper's relative_dis) or, with
 // DistanceMode::kNearest, to the cluster's nearest point (closer to the truth for big objects).
 // Corridor mode counts only obstacles whose horizontal bearing is within corridor_half_angle_deg
-// of the horizontal velocity (Obstacle::in_corridor, filled by Perception).
+// of the horizontal velocity and whose elevation is within corridor_half_angle_vertical_deg of
+// the horizontal (Obstacle::in_corridor, filled by Perception).
 //
-// Defaults: nearest point + corridor (30 degrees), not the paper's rule (centre, every direction:
+// Defaults: nearest point + corridor (30 degrees either way), not the paper's rule (centre, every direction:
 // distance = kCentre, corridor = false). Measured on the eight simulated flights (README,
 // `aeroptam eval-obstacles`): the paper's rule warns about every close approach but 16-72 % of
 // the frames of five flights carry a false warning (obstacles beside and behind count); corridor
@@ -59,6 +60,10 @@ struct WarningConfig {
   DistanceMode distance = DistanceMode::kNearest;
   bool corridor = true;
   double corridor_half_angle_deg = 30.0;
+  /// The corridor's vertical half angle: the reference point's elevation in the levelled body
+  /// frame must be within +- this (180 = any height). Default 30: the floor ahead and a table
+  /// top below the flight level are not in the way of a level flight.
+  double corridor_half_angle_vertical_deg = 30.0;
   /// Warn only while the drone closes in on the obstacle (closing speed > 0). Off by default:
   /// the corridor already leaves out what the drone flies away from.
   bool require_closing = false;
