@@ -178,8 +178,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     }
   }
 
-  // Fine stage: up to fine_max_points, every level, from the pose in `a` (cands predicted there).
-  auto fine = [&](Attempt a, double fine_radius) {
+  // Fine stage: up to fine_max_points, every level.
   std::vector<size_t> order(cands.size());
   for (size_t k = 0; k < order.size(); ++k) order[k] = k;
   if (static_cast<int>(order.size()) > config_.fine_max_points) {
@@ -219,8 +218,6 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   }
   a.quality = assess(a, false);
   return a;
-  };
-  return fine(a, fine_radius);
 }
 
 bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const {
