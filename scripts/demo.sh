@@ -14,7 +14,9 @@ if [[ ! -f "$cache/frames.txt" ]]; then
   mv "$cache.tmp" "$cache"
 fi
 mkdir -p "$out"
-"$bin" run "$cache" --out "$out"
+# Threaded mapping, each frame waiting for the mapper (--pace): the map a machine that keeps up
+# with the camera's 30 Hz builds, without waiting 19 s of real time.
+"$bin" run "$cache" --out "$out" --pace
 "$bin" eval "$out/trajectory.txt" "$cache/groundtruth.txt" --plot "$out/trajectory_top.svg"
 echo "demo: outputs in $out (trajectory.txt, frames.csv, map.ply, obstacles.jsonl, warnings.jsonl, run.json)"
 echo "demo: top view of estimate vs ground truth: $out/trajectory_top.svg"

@@ -426,7 +426,7 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("--config", args->config, "YAML configuration (any subset of config.yaml's keys)");
   cmd->add_flag("--deterministic", args->deterministic, "map inline on one thread: identical results run to run");
   cmd->add_flag("--pace", args->pace,
-                "recorded input: mapping on its thread, but each frame waits until the mapper has taken in the queued keyframes");
+                "recorded input: mapping on its thread, but each frame waits until the mapper has taken in the queued keyframes and finished their bundle adjustment");
   cmd->add_option("--max-frames", args->max_frames, "stop after this many frames");
   cmd->add_option("--start", args->start, "skip the first N frames of the input (frame indices stay the input's)")
       ->check(CLI::NonNegativeNumber);

@@ -90,6 +90,7 @@ void Mapper::submit_initialisation(InitialMapProposal proposal) {
     std::erase_if(inbox_.messages, [](const Message& m) { return std::holds_alternative<InitialMapProposal>(m); });
     inbox_.messages.emplace_front(std::move(proposal));
     inbox_.init = InitState::kPending;
+    inbox_.idle = false;
   }
   abort_ba_ = true;
   inbox_cv_.notify_all();
@@ -103,6 +104,7 @@ bool Mapper::submit_keyframe(KeyFrameProposal proposal) {
     if (!deterministic_) {
       inbox_.messages.emplace_back(std::move(proposal));
       ++inbox_.keyframes;
+      inbox_.idle = false;
     }
   }
   if (deterministic_) {
@@ -164,7 +166,7 @@ void Mapper::finish() {
 void Mapper::wait_until_drained() {
   if (deterministic_ || !thread_.joinable()) return;
   std::unique_lock lock(inbox_mutex_);
-  drained_cv_.wait(lock, [&] { return (inbox_.messages.empty() && inbox_.in_flight == 0) || inbox_.finishing; });
+  drained_cv_.wait(lock, [&] { return (inbox_.messages.empty() && inbox_.in_flight == 0 && inbox_.idle) || inbox_.finishing; });
 }
 
 void Mapper::run(std::stop_token stop) {
@@ -181,7 +183,9 @@ void Mapper::run(std::stop_token stop) {
       }
       finishing = inbox_.finishing;
       const MapperTask task = next_mapper_task(work_);
+      inbox_.idle = task == MapperTask::kIdle;
       if (task == MapperTask::kIdle) {
+        drained_cv_.notify_all();
         if (finishing) break;
         inbox_cv_.wait(lock, stop, [&] { return !inbox_.messages.empty() || inbox_.finishing; });
         continue;
@@ -315,8 +319,10 @@ void Mapper::do_add_keyframe(KeyFrameProposal p) {
   }
   work_.local_ba_due = true;
   work_.refind_due = true;
-  work_.global_ba_due = true;
   ++keyframes_since_global_;
+  // Global BA on the same schedule in both modes (every global_ba_every keyframes): run after
+  // every keyframe it measured worse on every sequence but TUM fr1 (dim flight 0.29 -> 0.49 m).
+  work_.global_ba_due = keyframes_since_global_ >= config_.global_ba_every;
   if (deterministic_) {
     do_bundle_adjustment(true);
     do_refind_new_points();

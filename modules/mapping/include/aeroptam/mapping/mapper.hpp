@@ -43,7 +43,7 @@ struct MapperConfig {
   int local_ba_neighbours = 4;
   int local_ba_iterations = 15;
   int global_ba_iterations = 20;
-  /// Deterministic mode: run a global BA after every n-th keyframe (threaded mode: when idle).
+  /// Run a global BA after every n-th keyframe (threaded mode: when the mapper is idle then).
   int global_ba_every = 4;
   /// Epipolar search: largest distance of a corner from the epipolar curve, level pixels.
   double epipolar_max_distance_px = 2.0;
@@ -116,7 +116,9 @@ class Mapper final : public map::MapperInbox {
   /// Idempotent.
   void finish();
   /// Threaded mode: blocks until every queued message (initialisation, keyframes) has been taken
-  /// into the map; bundle adjustment may still be running. Returns at once in deterministic mode.
+  /// into the map and the work it made due (bundle adjustment, re-finding new points) is done:
+  /// the map a machine fast enough for the input's frame rate would have. Returns at once in
+  /// deterministic mode.
   void wait_until_drained();
   MapperStats stats() const;
 
@@ -151,11 +153,12 @@ class Mapper final : public map::MapperInbox {
     InitState init = InitState::kNone;
     std::string init_failure;
     bool finishing = false;
+    bool idle = true;   ///< the mapping thread has nothing due (no message, no BA, no refind)
     MapperStats stats;
   };
   mutable std::mutex inbox_mutex_;
   std::condition_variable_any inbox_cv_;
-  std::condition_variable drained_cv_;  ///< notified when a message has been processed
+  std::condition_variable drained_cv_;  ///< notified when a message has been processed or the mapper went idle
   Inbox inbox_;
   /// Set by the tracker's thread when work arrives; bundle adjustment polls it to abort.
   std::atomic<bool> abort_ba_{false};

@@ -31,9 +31,9 @@ struct SystemConfig {
   /// Mapping inline on the caller's thread, in order: bit-identical results run to run.
   bool deterministic = false;
   /// Threaded mode on recorded input: before each frame is tracked, wait until the mapper has
-  /// taken in every queued keyframe (bundle adjustment still runs beside tracking). The run then
+  /// taken in every queued keyframe and is idle again (their bundle adjustment done). The run then
   /// does not depend on how fast this machine is against the frame rate, and the map grows as it
-  /// would on a fast machine. Off for live cameras, where frames cannot wait.
+  /// would on a machine that keeps up. Off for live cameras, where frames cannot wait.
   bool pace_to_mapper = false;
   Status validate() const;
 };
@@ -54,7 +54,7 @@ class System {
   static Result<std::unique_ptr<System>> create(const Camera& camera, const SystemConfig& config);
   ~System();
 
-  /// Threaded mode: blocks until the mapper has taken in every queued keyframe (what
+  /// Threaded mode: blocks until the mapper has taken in every queued keyframe and is idle (what
   /// pace_to_mapper does before each frame). No-op in deterministic mode.
   void wait_for_mapper() { mapper_->wait_until_drained(); }
   /// Tracks one 8-bit grey frame (the camera's size) with timestamp t (s).
