@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "aeroptam/core/median.hpp"
+
 namespace aeroptam::tracking {
 
 Status InitialiserConfig::validate() const {
@@ -90,8 +92,7 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
     const cv::Point2f d = current_[i] - origin_[i];
     motion.push_back(std::sqrt(d.dot(d)));
   }
-  std::nth_element(motion.begin(), motion.begin() + static_cast<std::ptrdiff_t>(motion.size() / 2), motion.end());
-  const double median_motion = motion[motion.size() / 2];
+  const double median_motion = upper_median(motion);
   if (median_motion < next_attempt_motion_px_) {
     status = fmt::format("initialising: waiting for parallax ({} trails, median motion {:.1f} px of {:.1f})",
                          current_.size(), median_motion, next_attempt_motion_px_);

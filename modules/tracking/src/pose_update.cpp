@@ -6,6 +6,8 @@
 
 #include <Eigen/Cholesky>
 
+#include "aeroptam/core/median.hpp"
+
 namespace aeroptam::tracking {
 namespace {
 
@@ -14,8 +16,7 @@ double tukey_sigma2(std::vector<double>& sq_errors) {
   // sample correction.
   const size_t n = sq_errors.size();
   if (n == 0) return 0.0;
-  std::nth_element(sq_errors.begin(), sq_errors.begin() + static_cast<std::ptrdiff_t>(n / 2), sq_errors.end());
-  const double median = sq_errors[n / 2];
+  const double median = upper_median(sq_errors);
   const double corr = n > 3 ? 1.0 + 5.0 / (2.0 * static_cast<double>(n) - 6.0) : 2.0;
   return 1.4826 * 1.4826 * corr * corr * median;
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "aeroptam/core/median.hpp"
 #include "aeroptam/image/pyramid.hpp"
 
 namespace aeroptam::tracking {
@@ -162,10 +163,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       // the coarse matches sit where the motion model put them, the fine stage starts from the
       // prediction with its full radius (after a recovery the prediction is a guess: always use it).
       bool prediction_holds = false;
-      if (!after_recovery && !shifts.empty()) {
-        std::nth_element(shifts.begin(), shifts.begin() + static_cast<std::ptrdiff_t>(shifts.size() / 2), shifts.end());
-        prediction_holds = shifts[shifts.size() / 2] < config_.coarse_min_correction_px;
-      }
+      if (!after_recovery && !shifts.empty()) prediction_holds = upper_median(shifts) < config_.coarse_min_correction_px;
       if (!prediction_holds && static_cast<int>(ms.size()) >= config_.coarse_min_points / 2) {
         const auto upd = update_pose(camera_, T_pred, ms, config_.pose);
         if (upd.inliers >= 6) {
@@ -212,10 +210,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     if (upd.errors[i] <= config_.keyframe_measurement_max_error) a.measurements.push_back(found[i]);
     depths.push_back((a.T_c_w * ms[i].p_w).z());
   }
-  if (!depths.empty()) {
-    std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(depths.size() / 2), depths.end());
-    a.median_depth = depths[depths.size() / 2];
-  }
+  if (!depths.empty()) a.median_depth = upper_median(depths);
   a.quality = assess(a, false);
   return a;
 }
