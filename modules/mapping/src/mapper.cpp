@@ -166,7 +166,8 @@ void Mapper::finish() {
 void Mapper::wait_until_drained() {
   if (deterministic_ || !thread_.joinable()) return;
   std::unique_lock lock(inbox_mutex_);
-  drained_cv_.wait(lock, [&] { return (inbox_.messages.empty() && inbox_.in_flight == 0 && inbox_.idle) || inbox_.finishing; });
+  // idle is cleared by every submission and set only when nothing is queued, in flight or due.
+  drained_cv_.wait(lock, [&] { return inbox_.idle || inbox_.finishing; });
 }
 
 void Mapper::run(std::stop_token stop) {
@@ -193,7 +194,6 @@ void Mapper::run(std::stop_token stop) {
       if (task == MapperTask::kInitialise || task == MapperTask::kAddKeyFrame) {
         msg = std::move(inbox_.messages.front());
         inbox_.messages.pop_front();
-        ++inbox_.in_flight;
         if (inbox_.messages.empty()) abort_ba_ = false;
       } else {
         abort_ba_ = !inbox_.messages.empty();
@@ -202,12 +202,10 @@ void Mapper::run(std::stop_token stop) {
     if (msg) {
       const bool is_kf = std::holds_alternative<KeyFrameProposal>(*msg);
       process(std::move(*msg));
-      {
+      if (is_kf) {
         std::lock_guard lock(inbox_mutex_);
-        if (is_kf) --inbox_.keyframes;
-        --inbox_.in_flight;
+        --inbox_.keyframes;
       }
-      drained_cv_.notify_all();
       continue;
     }
     switch (next_mapper_task(work_)) {

@@ -149,7 +149,6 @@ class Mapper final : public map::MapperInbox {
   struct Inbox {
     std::deque<Message> messages;
     int keyframes = 0;
-    int in_flight = 0;  ///< messages taken off the queue and still being processed
     InitState init = InitState::kNone;
     std::string init_failure;
     bool finishing = false;
@@ -158,7 +157,7 @@ class Mapper final : public map::MapperInbox {
   };
   mutable std::mutex inbox_mutex_;
   std::condition_variable_any inbox_cv_;
-  std::condition_variable drained_cv_;  ///< notified when a message has been processed or the mapper went idle
+  std::condition_variable drained_cv_;  ///< notified when the mapper goes idle
   Inbox inbox_;
   /// Set by the tracker's thread when work arrives; bundle adjustment polls it to abort.
   std::atomic<bool> abort_ba_{false};
