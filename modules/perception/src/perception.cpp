@@ -92,6 +92,7 @@ PerceptionFrame Perception::process(const PerceptionInput& input) {
 
   // Describe each obstacle relative to the drone.
   const double cos_corridor = std::cos(config_.warning.corridor_half_angle_deg * kPi / 180.0);
+  const double max_elevation = config_.warning.corridor_half_angle_vertical_deg * kPi / 180.0;
   for (Obstacle& o : f.obstacles) {
     if (o.centre_w.allFinite()) o.centre_b = f.body.to_body(o.centre_w);
     if (o.nearest_w.allFinite()) o.nearest_b = f.body.to_body(o.nearest_w);
@@ -107,7 +108,7 @@ PerceptionFrame Perception::process(const PerceptionInput& input) {
       const Vec3 los_h = los - los.dot(f.up_w) * f.up_w;
       const double nl = los_h.norm();
       o.in_corridor = f.horizontal_speed > 0.0 && nl > 0.0 && los_h.dot(v_h) >= cos_corridor * nl * f.horizontal_speed &&
-                      std::abs(o.elevation) <= config_.warning.corridor_half_angle_vertical_deg * kPi / 180.0;
+                      std::abs(o.elevation) <= max_elevation;
     }
     if (f.metres_per_map_unit) {
       o.distance_centre_m = o.distance_centre * *f.metres_per_map_unit;
