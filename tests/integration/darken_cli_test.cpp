@@ -29,15 +29,9 @@ using aeroptam::testing::slurp;
 CliRun run(const std::string& args, const fs::path& dir) { return aeroptam::testing::run_cli(args, dir); }
 #define REQUIRE_BIN() AEROPTAM_REQUIRE_BIN()
 
-::testing::AssertionResult one_error_line(const CliRun& r, std::initializer_list<const char*> parts) {
-  if (r.code != 1) return ::testing::AssertionFailure() << "exit code " << r.code << " (expected 1)";
-  std::string e = r.err;
-  while (!e.empty() && e.back() == '\n') e.pop_back();
-  if (e.find('\n') != std::string::npos) return ::testing::AssertionFailure() << "more than one line: " << r.err;
-  if (e.rfind("aeroptam: error: ", 0) != 0) return ::testing::AssertionFailure() << "not an error line: " << r.err;
-  for (const char* p : parts)
-    if (e.find(p) == std::string::npos) return ::testing::AssertionFailure() << "'" << p << "' missing: " << e;
-  return ::testing::AssertionSuccess();
+// darken's errors exit with 1.
+::testing::AssertionResult error_line_exit1(const CliRun& r, std::initializer_list<const char*> parts) {
+  return aeroptam::testing::one_error_line(r, parts, 1);
 }
 
 constexpr int kW = 128, kH = 96;
@@ -177,15 +171,15 @@ TEST(DarkenCli, BadValuesAndMissingInputEndWithOneErrorLine) {
   const fs::path dir = aeroptam::testing::temp_dir();
   const fs::path in = make_input(dir);
   const std::string args = "darken '" + in.string() + "' --out '" + (dir / "x").string() + "'";
-  EXPECT_TRUE(one_error_line(run(args + " --gamma 0", dir), {"--gamma", "'0'", "(0, 10]"}));
-  EXPECT_TRUE(one_error_line(run(args + " --gamma bright", dir), {"--gamma", "'bright'"}));
-  EXPECT_TRUE(one_error_line(run(args + " --exposure 1.5", dir), {"--exposure", "'1.5'"}));
-  EXPECT_TRUE(one_error_line(run(args + " --noise -1", dir), {"--noise", "'-1'"}));
-  EXPECT_TRUE(one_error_line(run(args + " --seed x", dir), {"--seed", "'x'"}));
+  EXPECT_TRUE(error_line_exit1(run(args + " --gamma 0", dir), {"--gamma", "'0'", "(0, 10]"}));
+  EXPECT_TRUE(error_line_exit1(run(args + " --gamma bright", dir), {"--gamma", "'bright'"}));
+  EXPECT_TRUE(error_line_exit1(run(args + " --exposure 1.5", dir), {"--exposure", "'1.5'"}));
+  EXPECT_TRUE(error_line_exit1(run(args + " --noise -1", dir), {"--noise", "'-1'"}));
+  EXPECT_TRUE(error_line_exit1(run(args + " --seed x", dir), {"--seed", "'x'"}));
   EXPECT_FALSE(fs::exists(dir / "x")) << "nothing is written for bad values";
-  EXPECT_TRUE(one_error_line(run("darken '" + in.string() + "' --out '" + in.string() + "'", dir), {"own folder"}));
+  EXPECT_TRUE(error_line_exit1(run("darken '" + in.string() + "' --out '" + in.string() + "'", dir), {"own folder"}));
   EXPECT_TRUE(fs::exists(in / "images/f0.png")) << "the input is left alone";
-  EXPECT_TRUE(one_error_line(run("darken '" + (dir / "nowhere").string() + "' --out '" + (dir / "y").string() + "'", dir),
+  EXPECT_TRUE(error_line_exit1(run("darken '" + (dir / "nowhere").string() + "' --out '" + (dir / "y").string() + "'", dir),
                              {"nowhere"}));
 }
 

@@ -23,16 +23,7 @@ using aeroptam::testing::slurp;
 CliRun run(const std::string& args, const fs::path& dir) { return aeroptam::testing::run_cli(args, dir); }
 #define REQUIRE_BIN() AEROPTAM_REQUIRE_BIN()
 
-::testing::AssertionResult one_error_line(const CliRun& r, std::initializer_list<const char*> parts) {
-  if (r.code == 0) return ::testing::AssertionFailure() << "exit code 0";
-  std::string e = r.err;
-  while (!e.empty() && e.back() == '\n') e.pop_back();
-  if (e.find('\n') != std::string::npos) return ::testing::AssertionFailure() << "more than one line: " << r.err;
-  if (e.rfind("aeroptam: error: ", 0) != 0) return ::testing::AssertionFailure() << "not an error line: " << r.err;
-  for (const char* p : parts)
-    if (e.find(p) == std::string::npos) return ::testing::AssertionFailure() << "'" << p << "' missing: " << e;
-  return ::testing::AssertionSuccess();
-}
+using aeroptam::testing::one_error_line;
 
 TEST(SimulateCli, DefaultsWriteTheDimApproachOfTheMeetingRoom) {
   REQUIRE_BIN();

@@ -37,4 +37,17 @@ CliRun run_cli(const std::string& args, const std::filesystem::path& dir) {
   return r;
 }
 
+::testing::AssertionResult one_error_line(const CliRun& r, std::initializer_list<const char*> parts, int exit_code) {
+  if (exit_code >= 0 && r.code != exit_code)
+    return ::testing::AssertionFailure() << "exit code " << r.code << " (expected " << exit_code << ")";
+  if (exit_code < 0 && r.code == 0) return ::testing::AssertionFailure() << "exit code 0";
+  std::string e = r.err;
+  while (!e.empty() && e.back() == '\n') e.pop_back();
+  if (e.find('\n') != std::string::npos) return ::testing::AssertionFailure() << "more than one line: " << r.err;
+  if (e.rfind("aeroptam: error: ", 0) != 0) return ::testing::AssertionFailure() << "not an error line: " << r.err;
+  for (const char* p : parts)
+    if (e.find(p) == std::string::npos) return ::testing::AssertionFailure() << "'" << p << "' missing: " << e;
+  return ::testing::AssertionSuccess();
+}
+
 }  // namespace aeroptam::testing

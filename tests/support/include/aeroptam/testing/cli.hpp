@@ -2,6 +2,7 @@
 // Test support for command-line tests: run the aeroptam binary of this build tree and capture
 // what it printed.
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -21,6 +22,9 @@ std::string aeroptam_binary();
 /// Runs `aeroptam <args>` (args as a shell would split them) with stdout and stderr captured in
 /// files of `dir`.
 CliRun run_cli(const std::string& args, const std::filesystem::path& dir);
+/// Success when `r` ended with exactly one line "aeroptam: error: ..." on stderr that contains
+/// every one of `parts`, and exit code `exit_code` (any non-zero code when exit_code < 0).
+::testing::AssertionResult one_error_line(const CliRun& r, std::initializer_list<const char*> parts, int exit_code = -1);
 
 }  // namespace aeroptam::testing
 
