@@ -13,6 +13,7 @@
 #include "aeroptam/eval/trajectory_eval.hpp"
 #include "aeroptam/io/groundtruth.hpp"
 #include "commands.hpp"
+#include "eval_json.hpp"
 
 namespace aeroptam::app {
 namespace {
@@ -49,19 +50,15 @@ int run_eval_obstacles(const Args& a) {
   else dist = eval::evaluate_distances(*truth, *perceived, err->scale);
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   if (a.json) {
-    std::cout << nlohmann::json{{"approaches", r.approaches}, {"warned", r.warned}, {"recall", r.recall},
-                                {"lead_times_s", r.lead_times}, {"median_lead_s", r.median_lead_s},
-                                {"min_lead_s", r.min_lead_s}, {"frames", r.frames}, {"false_frames", r.false_frames},
-                                {"false_fraction", r.false_fraction}, {"warnings", r.warnings},
-                                {"distance", dist ? nlohmann::json{{"frames", dist->frames},
-                                                                   {"metres_per_map_unit", num(dist->metres_per_map_unit)},
-                                                                   {"median_abs_m", num(dist->median_abs_m)},
-                                                                   {"p90_abs_m", num(dist->p90_abs_m)},
-                                                                   {"median_rel", num(dist->median_rel)},
-                                                                   {"median_signed_m", num(dist->median_signed_m)}}
-                                                  : nlohmann::json{{"error", dist_note}}}}
-                     .dump()
-              << "\n";
+    nlohmann::json j = warning_scores_json(r);
+    j["distance"] = dist ? nlohmann::json{{"frames", dist->frames},
+                                          {"metres_per_map_unit", num(dist->metres_per_map_unit)},
+                                          {"median_abs_m", num(dist->median_abs_m)},
+                                          {"p90_abs_m", num(dist->p90_abs_m)},
+                                          {"median_rel", num(dist->median_rel)},
+                                          {"median_signed_m", num(dist->median_signed_m)}}
+                         : nlohmann::json{{"error", dist_note}};
+    std::cout << j.dump() << "\n";
   } else {
     std::cout << fmt::format("close approaches (true TTC < {:.1f} s)  {}\n", a.options.ttc_threshold_s, r.approaches)
               << fmt::format("warned                               {}  (recall {:.0f}%)\n", r.warned, 100 * r.recall)

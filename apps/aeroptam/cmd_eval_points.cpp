@@ -13,6 +13,7 @@
 
 #include "aeroptam/eval/point_eval.hpp"
 #include "commands.hpp"
+#include "eval_json.hpp"
 
 namespace aeroptam::app {
 namespace {
@@ -80,12 +81,7 @@ nlohmann::json to_json(const eval::PointEvalReport& r) {
   if (r.reference == "reference_map") j["reference_spacing_m"] = r.reference_spacing;
   for (const auto& [key, ow] : {std::pair{"oracle_warnings", &r.oracle_warnings}, std::pair{"own_warnings", &r.own_warnings}}) {
     if (!*ow) continue;
-    const auto& w = **ow;
-    j[key] = {{"approaches", w.approaches},       {"warned", w.warned},
-                            {"recall", w.recall},               {"lead_times_s", w.lead_times},
-                            {"median_lead_s", w.median_lead_s}, {"min_lead_s", w.min_lead_s},
-                            {"frames", w.frames},               {"false_frames", w.false_frames},
-                            {"false_fraction", w.false_fraction}, {"warnings", w.warnings}};
+    j[key] = warning_scores_json(**ow);
   }
   return j;
 }
