@@ -34,6 +34,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "aeroptam/core/hash.hpp"
 #include "aeroptam/io/calibration.hpp"
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/io/groundtruth.hpp"
@@ -98,13 +99,6 @@ Result<DarkenParams> parse_params(const DarkenArgs& a) {
   p.noise = *n;
   p.seed = seed;
   return p;
-}
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
 }
 
 /// Standard normal samples from a fully specified engine (std::normal_distribution is not

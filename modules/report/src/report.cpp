@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "aeroptam/core/hash.hpp"
 #include "aeroptam/io/sinks.hpp"
 #include "svg.hpp"
 
@@ -341,14 +342,8 @@ std::vector<size_t> subsample(size_t n, size_t keep) {
   std::vector<size_t> idx(n);
   std::iota(idx.begin(), idx.end(), size_t{0});
   if (n <= keep) return idx;
-  auto hash = [](uint64_t x) {  // splitmix64
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-  };
   std::vector<std::pair<uint64_t, size_t>> keyed(n);
-  for (size_t i = 0; i < n; ++i) keyed[i] = {hash(i), i};
+  for (size_t i = 0; i < n; ++i) keyed[i] = {splitmix64(i), i};
   std::nth_element(keyed.begin(), keyed.begin() + static_cast<std::ptrdiff_t>(keep), keyed.end());
   idx.resize(keep);
   for (size_t i = 0; i < keep; ++i) idx[i] = keyed[i].second;

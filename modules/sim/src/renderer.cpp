@@ -25,19 +25,13 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "aeroptam/core/hash.hpp"
 #include "texture.hpp"
 
 namespace aeroptam::sim {
 namespace {
 
 constexpr int kNoFace = -1;
-
-std::uint64_t splitmix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
 
 struct Face {
   Vec3 o, es, et, n;       // world: origin corner, unit surface axes, outward unit normal
@@ -162,7 +156,7 @@ struct Renderer::Impl {
     } else {
       f.ks = static_cast<float>(n / m.tile.x());
       f.kt = static_cast<float>(n / m.tile.y());
-      const std::uint64_t h = splitmix(static_cast<std::uint64_t>(object) * 1315423911ULL + static_cast<std::uint64_t>(material));
+      const std::uint64_t h = splitmix64(static_cast<std::uint64_t>(object) * 1315423911ULL + static_cast<std::uint64_t>(material));
       f.s0 += static_cast<float>((h & 0xFFFF) / 65536.0 * n);
       f.t0 += static_cast<float>(((h >> 16) & 0xFFFF) / 65536.0 * n);
     }
@@ -647,7 +641,7 @@ struct Renderer::Impl {
     const double exposure = sm.key / mean_irradiance * sm.gain * fs.exposure_scale;
     const int w = L.cols, h = L.rows;
     noise.create(h, w, CV_32F);
-    cv::RNG rng(splitmix(fs.noise_seed ^ 0xA5A5A5A5ULL));
+    cv::RNG rng(splitmix64(fs.noise_seed ^ 0xA5A5A5A5ULL));
     rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
     cv::Mat v(h, w, CV_32F);
     const float fw = static_cast<float>(sm.full_well / sm.gain);  // electrons per unit v
