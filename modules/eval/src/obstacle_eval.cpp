@@ -1,5 +1,6 @@
 #include "aeroptam/eval/obstacle_eval.hpp"
 
+#include "aeroptam/eval/point_eval.hpp"
 #include "aeroptam/eval/trajectory_eval.hpp"
 #include "jsonl.hpp"
 #include "text.hpp"
@@ -72,19 +73,15 @@ Result<std::vector<WarningInterval>> load_warning_intervals(const std::filesyste
 }
 
 Result<std::vector<PerceivedDistance>> load_perceived_distances(const std::filesystem::path& jsonl) {
+  auto frames = load_obstacle_frames(jsonl);
+  if (!frames) return frames.error();
   std::vector<PerceivedDistance> out;
-  const auto st = detail::for_each_jsonl(jsonl, "obstacles.jsonl of a run", [&](const nlohmann::json& j, int lineno) -> Status {
-    if (!j.is_object() || !j.contains("t") || !j["t"].is_number() || !j.contains("obstacles") || !j["obstacles"].is_array())
-      return make_error(jsonl.string(), std::to_string(lineno), "expected fields t (number) and obstacles (list)");
+  for (const auto& fr : *frames) {
     double best = kInf;
-    for (const auto& o : j["obstacles"]) {
-      if (o.contains("distance_nearest_mu") && o["distance_nearest_mu"].is_number())
-        best = std::min(best, o["distance_nearest_mu"].get<double>());
-    }
-    if (std::isfinite(best)) out.push_back({j["t"].get<double>(), best});
-    return Status::success();
-  });
-  if (!st) return st.error();
+    for (const auto& o : fr.obstacles)
+      if (std::isfinite(o.distance_nearest)) best = std::min(best, o.distance_nearest);
+    if (std::isfinite(best)) out.push_back({fr.t, best});
+  }
   return out;
 }
 
