@@ -4,9 +4,8 @@
 // Every keyframe keeps a small blurry image (SBI). The current frame's SBI is compared by SSD
 // with every keyframe's; for the best few, an SE(2) image alignment (ESM) gives the in-plane
 // rotation and shift, which is turned into a camera rotation relative to that keyframe by
-// unprojecting a few thumbnail points through the camera model (PTAM's CalcSE3FromSE2, here as
-// a least-squares rotation between bearings). The tracker then tries each pose with a doubled
-// coarse search.
+// unprojecting a few thumbnail points through the camera model (image/sbi_rotation.hpp). The
+// tracker then tries each pose with a doubled coarse search.
 //
 // Responsible for: candidate poses. Not responsible for: verifying them (the tracker does).
 #include <vector>
@@ -41,12 +40,5 @@ class Relocaliser {
   Camera camera_;
   RelocaliserConfig config_;
 };
-
-/// The rotation R (p_cur = R p_kf) that best explains an SE(2) thumbnail warp between a keyframe
-/// and the current frame: W maps keyframe thumbnail points x to current thumbnail points
-/// R(angle)(x - c) + c + translation, with c the thumbnail centre; `thumb_scale` is the number of
-/// level-0 pixels per thumbnail pixel.
-SO3 rotation_from_se2(const Camera& camera, double angle, const Vec2& translation, const Vec2& thumb_centre,
-                      double thumb_scale);
 
 }  // namespace aeroptam::relocalisation

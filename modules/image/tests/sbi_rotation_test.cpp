@@ -2,9 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include "aeroptam/relocalisation/relocaliser.hpp"
+#include "aeroptam/image/sbi_rotation.hpp"
 
-namespace aeroptam::relocalisation {
+namespace aeroptam::image {
 namespace {
 
 TEST(RotationFromSe2, IdentityWarpGivesIdentity) {
@@ -34,4 +34,4 @@ TEST(RotationFromSe2, ShiftBecomesPanMatchingTheFocalLength) {
 }
 
 }  // namespace
-}  // namespace aeroptam::relocalisation
+}  // namespace aeroptam::image
