@@ -112,6 +112,36 @@ TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
   EXPECT_LT(err->ate.rmse, 0.015 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
 }
 
+// The two tracker options that are off by default (README, issue 4): both must still track the
+// survey from initialisation to the end; dropping the matches whose sub-pixel refinement ran away
+// must make it more accurate than the default's 0.71 %.
+TEST(SystemSim, DroppingDivergedMatchesTracksTheSurveyWithinTheTarget) {
+  const auto seq = simulated("survey", 240);
+  auto cfg = deterministic_config();
+  cfg.tracker.find.drop_diverged = true;
+  const auto r = run_system(seq, cfg);
+  ASSERT_GE(r.first_tracked, 0);
+  EXPECT_LT(r.first_tracked, 60);
+  EXPECT_GE(static_cast<double>(r.poses.size()), 0.98 * (r.frames - r.first_tracked));
+  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
+  ASSERT_TRUE(err.ok()) << err.error().message;
+  // Measured: 0.27 % of the path (default: 0.71 %); the issue's target is 0.5 %.
+  EXPECT_LT(err->ate.rmse, 0.005 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+}
+
+TEST(SystemSim, RotationEstimatorKeepsTrackingTheSurvey) {
+  const auto seq = simulated("survey", 240);
+  auto cfg = deterministic_config();
+  cfg.tracker.rotation_estimator = true;
+  const auto r = run_system(seq, cfg);
+  ASSERT_GE(r.first_tracked, 0);
+  EXPECT_GE(static_cast<double>(r.poses.size()), 0.98 * (r.frames - r.first_tracked));
+  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
+  ASSERT_TRUE(err.ok()) << err.error().message;
+  // Measured: 0.74 % of the path (default: 0.71 %).
+  EXPECT_LT(err->ate.rmse, 0.015 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+}
+
 TEST(SystemSim, DeterministicModeGivesIdenticalTrajectories) {
   const auto seq = simulated("survey", 120);
   const auto a = run_system(seq, deterministic_config());

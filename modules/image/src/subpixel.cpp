@@ -25,6 +25,13 @@ constexpr int kInnerPixels = kInner * kInner;
 
 std::optional<SubPixResult> refine_subpixel(const Template8& t, const cv::Mat& image, const Vec2& start,
                                             const SubPixConfig& config) {
+  const SubPixOutcome o = refine_subpixel_outcome(t, image, start, config);
+  if (o.status != SubPixStatus::kConverged) return std::nullopt;
+  return o.result;
+}
+
+SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, const Vec2& start,
+                                      const SubPixConfig& config) {
   AEROPTAM_CHECK(image.type() == CV_8UC1, "refine_subpixel needs a CV_8UC1 image");
   {
     const Status s = config.validate();
@@ -47,8 +54,11 @@ std::optional<SubPixResult> refine_subpixel(const Template8& t, const cv::Mat& i
   }
   const Eigen::LDLT<Mat3> ldlt(h);
   // A flat or one-dimensional template cannot be localised in both directions.
+  SubPixOutcome out;
+  out.result.pos = start;
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || std::abs(ldlt.vectorD().minCoeff()) < 1e-6 * h.trace()) {
-    return std::nullopt;
+    out.status = SubPixStatus::kFlat;
+    return out;
   }
   const Mat3 h_inv = ldlt.solve(Mat3::Identity());
 
@@ -56,6 +66,11 @@ std::optional<SubPixResult> refine_subpixel(const Template8& t, const cv::Mat& i
   const std::uint8_t* data = image.ptr<std::uint8_t>(0);
   SubPixResult res;
   res.pos = start;
+  auto fail = [&](SubPixStatus st) {
+    out.status = st;
+    out.result.iterations = res.iterations;
+    return out;
+  };
   const double max_shift2 = config.max_shift_px * config.max_shift_px;
   const double conv2 = config.convergence_px * config.convergence_px;
   for (int it = 1; it <= config.max_iterations; ++it) {
@@ -63,10 +78,10 @@ std::optional<SubPixResult> refine_subpixel(const Template8& t, const cv::Mat& i
     // floor(pos+2)+1, all inside the image.
     const double bx = res.pos.x() - (kPatchCentre - 1);
     const double by = res.pos.y() - (kPatchCentre - 1);
-    if (!(bx >= 0.0 && by >= 0.0)) return std::nullopt;
+    if (!(bx >= 0.0 && by >= 0.0)) return fail(SubPixStatus::kLeftImage);
     const int x0 = static_cast<int>(bx);
     const int y0 = static_cast<int>(by);
-    if (x0 + kInner >= image.cols || y0 + kInner >= image.rows) return std::nullopt;
+    if (x0 + kInner >= image.cols || y0 + kInner >= image.rows) return fail(SubPixStatus::kLeftImage);
     const float fx = static_cast<float>(bx - x0);
     const float fy = static_cast<float>(by - y0);
     const float w00 = (1.0F - fx) * (1.0F - fy);
@@ -92,17 +107,21 @@ std::optional<SubPixResult> refine_subpixel(const Template8& t, const cv::Mat& i
     res.pos -= upd.head<2>();
     res.bias += upd[2];
     res.iterations = it;
-    if ((res.pos - start).squaredNorm() > max_shift2) return std::nullopt;
+    if ((res.pos - start).squaredNorm() > max_shift2) return fail(SubPixStatus::kDiverged);
     if (upd.head<2>().squaredNorm() < conv2) {
       // The final position must still be a valid place for the patch.
       if (res.pos.x() < kPatchCentre - 1 || res.pos.y() < kPatchCentre - 1 ||
           res.pos.x() + kPatchCentre - 1 > image.cols - 1 || res.pos.y() + kPatchCentre - 1 > image.rows - 1) {
-        return std::nullopt;
+        return fail(SubPixStatus::kLeftImage);
       }
-      return res;
+      out.status = SubPixStatus::kConverged;
+      out.result = res;
+      return out;
     }
   }
-  return std::nullopt;
+  out.status = SubPixStatus::kNotConverged;
+  out.result = res;
+  return out;
 }
 
 }  // namespace aeroptam::image

@@ -69,6 +69,33 @@ TEST(SubPixel, FailsOnFlatTemplatesBordersAndRunaways) {
   EXPECT_FALSE(refine_subpixel(t, blob_image(Vec2(32.4, 32)), Vec2(32, 32), once));
 }
 
+TEST(SubPixel, OutcomeNamesWhyARefinementEnded) {
+  const cv::Mat flat(64, 64, CV_8UC1, cv::Scalar(100));
+  EXPECT_EQ(refine_subpixel_outcome(make_template_no_warp(flat, {32, 32}).value(), blob_image(Vec2(32, 32)), Vec2(32, 32)).status,
+            SubPixStatus::kFlat);
+  const Template8 t = make_template_no_warp(blob_image(Vec2(32, 32)), {32, 32}).value();
+  EXPECT_EQ(refine_subpixel_outcome(t, blob_image(Vec2(2, 30)), Vec2(2.2, 30)).status, SubPixStatus::kLeftImage);
+  SubPixConfig tight;
+  tight.max_shift_px = 0.2;
+  const auto away = refine_subpixel_outcome(t, blob_image(Vec2(33.0, 32)), Vec2(32, 32), tight);
+  EXPECT_EQ(away.status, SubPixStatus::kDiverged);
+  EXPECT_EQ(away.result.pos, Vec2(32, 32));  // the start, not where it ran to
+  // Not converged: the last iterate is kept and has moved towards the truth.
+  SubPixConfig once;
+  once.max_iterations = 1;
+  const auto partial = refine_subpixel_outcome(t, blob_image(Vec2(32.4, 32)), Vec2(32, 32), once);
+  EXPECT_EQ(partial.status, SubPixStatus::kNotConverged);
+  EXPECT_GT(partial.result.pos.x(), 32.1);
+  EXPECT_LT(partial.result.pos.x(), 32.6);
+  // Converged: the same answer as refine_subpixel.
+  const auto ok = refine_subpixel_outcome(t, blob_image(Vec2(32.3, 31.8)), Vec2(32, 32));
+  ASSERT_EQ(ok.status, SubPixStatus::kConverged);
+  const auto plain = refine_subpixel(t, blob_image(Vec2(32.3, 31.8)), Vec2(32, 32));
+  ASSERT_TRUE(plain.has_value());
+  EXPECT_EQ(ok.result.pos, plain->pos);
+  EXPECT_LT((ok.result.pos - Vec2(32.3, 31.8)).norm(), 0.05);
+}
+
 TEST(SubPixel, ConfigValidation) {
   SubPixConfig c;
   EXPECT_TRUE(c.validate().ok());

@@ -50,11 +50,12 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   found.score = match->score;
   Vec2 pos(match->pos.x, match->pos.y);
   if (config.subpixel) {
-    const auto refined = image::refine_subpixel(tmpl->patch, img, pos, config.subpix);
-    if (refined) {
-      pos = refined->pos;
+    const auto o = image::refine_subpixel_outcome(tmpl->patch, img, pos, config.subpix);
+    found.subpix = o.status;
+    if (o.status == image::SubPixStatus::kConverged) {
+      pos = o.result.pos;
       found.refined = true;
-    } else if (!config.keep_unrefined) {
+    } else if (!config.keep_unrefined || (config.drop_diverged && o.status == image::SubPixStatus::kDiverged)) {
       return std::nullopt;
     }
   }

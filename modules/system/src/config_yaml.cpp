@@ -114,6 +114,8 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v.section("initialiser", [&](auto& sub) { visit_fields(sub, c.initialiser); });
   v.section("pose", [&](auto& sub) { visit_fields(sub, c.pose); });
   v("velocity_decay", c.velocity_decay);
+  v("rotation_estimator", c.rotation_estimator);
+  v("rotation_iterations", c.rotation_iterations);
   v("coarse_speed_threshold", c.coarse_speed_threshold);
   v("coarse_min_points", c.coarse_min_points);
   v("coarse_max_points", c.coarse_max_points);
@@ -125,6 +127,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("max_zmssd", c.find.max_zmssd);
   v("subpixel", c.find.subpixel);
   v("keep_unrefined", c.find.keep_unrefined);
+  v("drop_diverged", c.find.drop_diverged);
   v("subpixel_iterations", c.find.subpix.max_iterations);
   v("subpixel_max_shift_px", c.find.subpix.max_shift_px);
   v("good_ratio", c.good_ratio);

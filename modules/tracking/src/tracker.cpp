@@ -6,6 +6,7 @@
 
 #include "aeroptam/core/median.hpp"
 #include "aeroptam/image/pyramid.hpp"
+#include "aeroptam/image/sbi_rotation.hpp"
 
 namespace aeroptam::tracking {
 
@@ -26,6 +27,7 @@ Status TrackerConfig::validate() const {
   if (auto s = sbi.validate(); !s) return s;
   if (auto s = initialiser.validate(); !s) return s;
   if (!(velocity_decay >= 0 && velocity_decay <= 1)) return make_error("", "velocity_decay", "expected a value in [0, 1]");
+  if (rotation_iterations < 1) return make_error("", "rotation_iterations", "expected at least 1");
   if (coarse_min_points < 4 || coarse_max_points < coarse_min_points)
     return make_error("", "coarse_min_points", "expected 4 <= coarse_min_points <= coarse_max_points");
   if (fine_max_points < 10) return make_error("", "fine_max_points", "expected at least 10");
@@ -239,6 +241,9 @@ bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatur
 
 FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, const std::vector<SE3>& relocalisation_poses) {
   ++frame_index_;
+  // The rotation estimator compares with the frame just before, whatever became of it.
+  const image::SmallBlurryImage previous = std::move(previous_sbi_);
+  previous_sbi_ = frame->sbi;
   FrameResult r;
   r.index = frame_index_;
   r.t = frame->t;
@@ -318,7 +323,17 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   }
 
   // ---- tracking ---------------------------------------------------------------------------
-  const SE3 T_pred = SE3::exp(velocity_) * T_c_w_;
+  Vec6 motion = velocity_;
+  if (config_.rotation_estimator && !previous.empty() && previous.size() == frame->sbi.size()) {
+    // PTAM's ApplyMotionModel with the rotation estimator: the thumbnail alignment explains the
+    // image motion as a rotation, so the sideways translation of the motion model is dropped.
+    const auto al = frame->sbi.align_to(previous, config_.rotation_iterations);
+    const SO3 R_cur_prev = image::rotation_from_alignment(camera_, al, frame->sbi.size(), frame->pyramid.size(0).width);
+    motion.tail<3>() = R_cur_prev.log();
+    motion[0] = 0;
+    motion[1] = 0;
+  }
+  const SE3 T_pred = SE3::exp(motion) * T_c_w_;
   Attempt a = track_from(*snap, *frame, T_pred, false);
   r.attempted = a.attempted;
   r.found = a.found;

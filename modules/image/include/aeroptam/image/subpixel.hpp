@@ -42,6 +42,26 @@ struct SubPixResult {
   int iterations = 0;       ///< iterations done (the converging one included)
 };
 
+/// How a refinement ended.
+enum class SubPixStatus {
+  kConverged,     ///< the update fell below convergence_px
+  kNotConverged,  ///< max_iterations used up while staying within max_shift_px
+  kDiverged,      ///< moved further than max_shift_px from the start
+  kFlat,          ///< the template has no usable gradient in both directions
+  kLeftImage,     ///< the patch left the image
+};
+
+struct SubPixOutcome {
+  SubPixStatus status = SubPixStatus::kFlat;
+  /// The refined position when converged; the last iterate when not converged; the start otherwise.
+  SubPixResult result;
+};
+
+/// refine_subpixel with the reason of a failure and the last iterate (the tracker keeps matches
+/// that did not converge but stayed close and drops the ones that ran away).
+SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, const Vec2& start,
+                                      const SubPixConfig& config = {});
+
 /// Refines `start` (level pixels) of template `t` on CV_8UC1 `image`. nullopt when the template
 /// has no usable gradient (singular H), the patch leaves the image, the position moves more than
 /// max_shift_px, or it does not converge within max_iterations (PTAM counts all of these as "not

@@ -36,6 +36,12 @@ struct FindConfig {
   /// (PTAM ignores the refinement's outcome; on textured or slightly mis-warped patches the
   /// 6x6 Gauss-Newton often fails to meet its 0.03 px test although the match is right).
   bool keep_unrefined = true;
+  /// With keep_unrefined, still drop the matches whose refinement ran away (moved more than
+  /// subpix.max_shift_px): on the simulated flights their median reprojection error after the pose
+  /// update is 4-7 px against 0.2-0.8 px for converged ones, so most are wrong matches. Off by
+  /// default: it makes the tracker accurate where it tracks but lose the hard stretches (close to
+  /// a chair back, the real office clip) that the wrong matches carried it through (README).
+  bool drop_diverged = false;
   image::SubPixConfig subpix;               ///< settings of the refinement
 };
 
@@ -44,6 +50,7 @@ struct FoundPoint {
   int level = 0;           ///< level it was found on
   int score = 0;           ///< ZMSSD of the integer match
   bool refined = false;    ///< sub-pixel refinement converged
+  image::SubPixStatus subpix = image::SubPixStatus::kFlat;  ///< how the refinement ended
 };
 
 /// Searches `target` for a predicted point whose source patch lives in `source`, within

@@ -41,6 +41,13 @@ struct TrackerConfig {
   InitialiserConfig initialiser;
   /// Motion model: v <- decay (0.5 delta + 0.5 v) per frame (PTAM: 0.9).
   double velocity_decay = 0.9;
+  /// PTAM's rotation estimator (Tracker.UseRotationEstimator, on in PTAM): the rotation of the
+  /// prediction is the one that aligns the previous frame's small blurry image with this one's
+  /// (ESM, rotation_iterations steps), and the prediction's sideways translation is dropped.
+  /// Off by default: measured on our sequences it helps the sideways hallway flight (3.5 % ->
+  /// 0.2 % of the path) but loses the real office clip (137 -> 15 frames; README).
+  bool rotation_estimator = false;
+  int rotation_iterations = 6;
   /// Coarse stage when the predicted motion per frame is fast: translation / mean scene depth
   /// plus rotation (rad) above this (PTAM: 0.006, in its map units).
   double coarse_speed_threshold = 0.006;
@@ -155,6 +162,7 @@ class Tracker {
   std::int64_t frame_index_ = -1;
   std::int64_t last_keyframe_frame_ = 0;
   SE3 T_c_w_;
+  image::SmallBlurryImage previous_sbi_;  // the last frame's thumbnail (rotation estimator)
   Vec6 velocity_ = Vec6::Zero();  // log(T_k T_{k-1}^-1), decayed
 };
 
