@@ -42,6 +42,15 @@ Status TrackerConfig::validate() const {
 }
 
 namespace {
+// Better tracking quality ranks higher.
+int rank(TrackingStatus s) {
+  switch (s) {
+    case TrackingStatus::kGood: return 2;
+    case TrackingStatus::kDodgy: return 1;
+    default: return 0;
+  }
+}
+
 fast::CornerDetector make_detector(const Camera& camera, const TrackerConfig& config) {
   fast::FastPolicyConfig pc = config.corner_policy;
   pc.adaptive = fast::scale_targets_to_image(pc.adaptive, camera.width(), camera.height());
@@ -186,34 +195,64 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     order.resize(static_cast<size_t>(config_.fine_max_points));
     std::sort(order.begin(), order.end());
   }
-  std::vector<PoseMeasurement> ms;
-  std::vector<map::Measurement> found;
-  ms.reserve(order.size());
-  found.reserve(order.size());
+  // The matches whose sub-pixel refinement ran away are mostly wrong (find.drop_diverged): with
+  // that option the pose is computed without them, and with them only when it fails without.
+  map::FindConfig find = config_.find;
+  find.drop_diverged = false;
+  struct Hit {
+    PoseMeasurement m;
+    map::Measurement meas;
+    bool diverged = false;
+  };
+  std::vector<Hit> hits;
+  hits.reserve(order.size());
   for (size_t k : order) {
     const auto& c = cands[k];
     const auto& p = snap.points[c.point];
     const auto* src = source_of(p);
     if (!src) continue;
     ++a.attempted[static_cast<size_t>(c.pred.search_level)];
-    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, config_.find);
+    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, find);
     if (!hit) continue;
-    ++a.found[static_cast<size_t>(hit->level)];
-    ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
-    found.push_back({p.id, hit->uv, hit->level, false});
+    hits.push_back({{p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))},
+                    {p.id, hit->uv, hit->level, false},
+                    hit->subpix == image::SubPixStatus::kDiverged});
   }
-  const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose);
-  a.T_c_w = upd.T_c_w;
-  a.inliers = upd.inliers;
-  std::vector<double> depths;
-  for (size_t i = 0; i < found.size(); ++i) {
-    if (upd.weights[i] <= 0) continue;
-    // Only well-fitting measurements go to the mapper with a keyframe.
-    if (upd.errors[i] <= config_.keyframe_measurement_max_error) a.measurements.push_back(found[i]);
-    depths.push_back((a.T_c_w * ms[i].p_w).z());
+  // Solves the pose from the hits, with or without the diverged ones.
+  auto solve = [&](bool with_diverged) {
+    Attempt b = a;
+    std::vector<PoseMeasurement> ms;
+    std::vector<const map::Measurement*> found;
+    ms.reserve(hits.size());
+    found.reserve(hits.size());
+    for (const Hit& h : hits) {
+      if (h.diverged && !with_diverged) continue;
+      ++b.found[static_cast<size_t>(h.meas.level)];
+      ms.push_back(h.m);
+      found.push_back(&h.meas);
+    }
+    const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose);
+    b.T_c_w = upd.T_c_w;
+    b.inliers = upd.inliers;
+    std::vector<double> depths;
+    for (size_t i = 0; i < found.size(); ++i) {
+      if (upd.weights[i] <= 0) continue;
+      // Only well-fitting measurements go to the mapper with a keyframe.
+      if (upd.errors[i] <= config_.keyframe_measurement_max_error) b.measurements.push_back(*found[i]);
+      depths.push_back((b.T_c_w * ms[i].p_w).z());
+    }
+    if (!depths.empty()) b.median_depth = upper_median(depths);
+    b.quality = assess(b, false);
+    return b;
+  };
+  const bool drop = config_.find.drop_diverged;
+  Attempt best = solve(!drop);
+  if (drop && best.quality != TrackingStatus::kGood) {
+    // Not GOOD without them: the diverged matches may be what carries a hard frame (blur, noise).
+    Attempt with = solve(true);
+    if (rank(with.quality) > rank(best.quality)) best = std::move(with);
   }
-  if (!depths.empty()) a.median_depth = upper_median(depths);
-  a.quality = assess(a, false);
+  a = std::move(best);
   return a;
 }
 

@@ -38,9 +38,10 @@ struct FindConfig {
   bool keep_unrefined = true;
   /// With keep_unrefined, still drop the matches whose refinement ran away (moved more than
   /// subpix.max_shift_px): on the simulated flights their median reprojection error after the pose
-  /// update is 4-7 px against 0.2-0.8 px for converged ones, so most are wrong matches. Off by
-  /// default: it makes the tracker accurate where it tracks but lose the hard stretches (close to
-  /// a chair back, the real office clip) that the wrong matches carried it through (README).
+  /// update is 4-7 px against 0.2-0.8 px for converged ones, so most are wrong matches. The
+  /// tracker's fine stage then solves without them and falls back to all matches on frames that
+  /// are not GOOD without them. Off by default: far more accurate on the normal-light simulated
+  /// flights, but the real office clip loses tracking in 2 of 3 sampling seeds (README).
   bool drop_diverged = false;
   image::SubPixConfig subpix;               ///< settings of the refinement
 };
