@@ -42,8 +42,14 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   const Vec2 centre = image::zero_to_level(pred.uv, level);
   const double radius = std::max(2.0, radius_px / image::level_scale(level));
   const auto& img = target.pyramid.level(level);
+  int max_score = config.max_zmssd;
+  if (config.max_zmssd_per_energy > 0) {
+    // Template energy: sum of squared deviations from its mean (64 x its variance).
+    const double energy = tmpl->patch.sum_sq - static_cast<double>(tmpl->patch.sum) * tmpl->patch.sum / image::kPatchPixels;
+    max_score = static_cast<int>(std::min<double>(max_score, config.max_zmssd_per_energy * energy));
+  }
   const auto match = image::search_in_circle(tmpl->patch, img, target.corners.levels[static_cast<size_t>(level)],
-                                             centre, radius, config.max_zmssd);
+                                             centre, radius, max_score);
   if (!match) return std::nullopt;
   FoundPoint found;
   found.level = level;

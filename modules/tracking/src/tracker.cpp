@@ -34,6 +34,7 @@ Status TrackerConfig::validate() const {
   if (!(fine_radius_px > 0) || !(coarse_radius_px > 0) || !(fine_radius_after_coarse_px > 0))
     return make_error("", "fine_radius_px", "expected positive search radii");
   if (!(coarse_min_correction_px >= 0)) return make_error("", "coarse_min_correction_px", "expected >= 0");
+  if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
   if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
   if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");

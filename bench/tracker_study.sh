@@ -1,0 +1,152 @@
+#!/usr/bin/env bash
+# Tracker options study (issue 4): the default tracker against its two measured options, over
+# three sampling seeds, because single runs on the long flights are chaotic.
+#
+# Usage: bench/tracker_study.sh [OUT_DIR]   (default out/tracker_study)
+#   AEROPTAM_BIN   the aeroptam binary (default build/release/bin/aeroptam; a Release build)
+#   DATA_DIR       the shared real sequences (default ../shared/data; skipped when missing)
+# Needs python3 (stdlib only). About 12 minutes on the 2 cores with the flights cached.
+#
+# Sequences: every flight of every built-in scene in normal and dim light (rendered once into
+# .cache/sim/<scene>_<light>_<flight>, shared with warning_study.sh) and the real clips
+# tum_fr1_xyz_37, tum_fr2_desk_20, crazyflie_fpv_office_147, crazyflie_fpv_hallway_91.
+# Configurations: default; drop-diverged (`tracker.drop_diverged: true`: matches whose sub-pixel
+# refinement ran away are left out of the pose unless the frame is not GOOD without them);
+# rotation (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction);
+# both; energy-gate (`tracker.max_zmssd_per_energy: 0.7`: a match must also score below 0.7 x
+# the template's energy). Each with `tracker.seed` 1, 2, 3, `aeroptam run --deterministic`, then
+# `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
+#
+# Writes OUT_DIR/tracker_study.md (per sequence: median tracked frames and median ATE in % of the
+# path with the range over the seeds; per configuration: the normal-light flights that meet the
+# issue's target, >= 98 % of the frames after initialisation tracked and ATE <= 0.5 % of the
+# path, in at least 2 of the 3 seeds) and the run folders runs/<sequence>/<config>_s<seed>/.
+set -euo pipefail
+[[ -n "${1:-}" ]] && out=$(realpath -m "$1")
+[[ -n "${AEROPTAM_BIN:-}" ]] && AEROPTAM_BIN=$(realpath -m "$AEROPTAM_BIN")
+[[ -n "${DATA_DIR:-}" ]] && DATA_DIR=$(realpath -m "$DATA_DIR")
+cd "$(dirname "$0")/.."
+bin=${AEROPTAM_BIN:-build/release/bin/aeroptam}
+out=${out:-out/tracker_study}
+data=${DATA_DIR:-../shared/data}
+cache=.cache/sim
+[[ -x "$bin" ]] || { echo "tracker_study: no aeroptam binary at $bin (set AEROPTAM_BIN)" >&2; exit 1; }
+mkdir -p "$out" "$cache"
+
+seqs=()
+scene=""
+while IFS= read -r line; do
+  if [[ "$line" =~ ^([a-z0-9-]+):\  ]]; then
+    scene=${BASH_REMATCH[1]}
+  elif [[ "$line" =~ ^\ \ ([a-z0-9-]+)(\ \(default\))?:\  ]]; then
+    for light in normal dim; do
+      label="${scene}_${light}_${BASH_REMATCH[1]}"
+      if [[ ! -f "$cache/$label/frames.txt" ]]; then
+        echo "tracker_study: simulating $label" >&2
+        rm -rf "$cache/$label.tmp"
+        "$bin" simulate --scene "$scene" --light "$light" --flight "${BASH_REMATCH[1]}" --out "$cache/$label.tmp" --quiet >/dev/null
+        mv "$cache/$label.tmp" "$cache/$label"
+      fi
+      seqs+=("$cache/$label")
+    done
+  fi
+done < <("$bin" simulate --list)
+(( ${#seqs[@]} > 0 )) || { echo "tracker_study: aeroptam simulate --list gave no flights" >&2; exit 1; }
+for clip in tum_fr1_xyz_37 tum_fr2_desk_20 crazyflie_fpv_office_147 crazyflie_fpv_hallway_91; do
+  if [[ -f "$data/$clip/groundtruth.txt" ]]; then seqs+=("$data/$clip"); else echo "tracker_study: $data/$clip missing, skipped" >&2; fi
+done
+
+configs=(default drop-diverged rotation both energy-gate)
+manifest="$out/manifest.tsv"
+jobs="$out/jobs.tsv"
+: > "$manifest"
+: > "$jobs"
+for c in "${configs[@]}"; do
+  for seed in 1 2 3; do
+    {
+      echo "tracker:"
+      echo "  seed: $seed"
+      [[ $c == drop-diverged || $c == both ]] && echo "  drop_diverged: true"
+      [[ $c == rotation || $c == both ]] && echo "  rotation_estimator: true"
+      [[ $c == energy-gate ]] && echo "  max_zmssd_per_energy: 0.7"
+    } > "$out/${c}_s$seed.yaml"
+  done
+done
+for seq in "${seqs[@]}"; do
+  name=$(basename "$seq")
+  for c in "${configs[@]}"; do
+    for seed in 1 2 3; do
+      run="$out/runs/$name/${c}_s$seed"
+      printf '%s\t%s\t%s\t%s\n' "$name" "$c" "$seed" "$run" >> "$manifest"
+      printf '%s\t%s\t%s\n' "$seq" "$out/${c}_s$seed.yaml" "$run" >> "$jobs"
+    done
+  done
+done
+# One run: aeroptam run, then aeroptam eval; JOBS runs at a time (default 2, the machine's cores).
+export bin
+one_run() {
+  local seq=$1 cfg=$2 run=$3
+  rm -rf "$run"
+  mkdir -p "$run"
+  "$bin" run "$seq" --out "$run" --deterministic --config "$cfg" --quiet 2> "$run.stderr" || true
+  "$bin" eval "$run/trajectory.txt" "$seq/groundtruth.txt" --json > "$run/eval.json" 2>> "$run.stderr" || rm -f "$run/eval.json"
+}
+export -f one_run
+echo "tracker_study: $(wc -l < "$jobs") runs, ${JOBS:-2} at a time" >&2
+tr '\t' '\n' < "$jobs" | xargs -d '\n' -n 3 -P "${JOBS:-2}" bash -c 'one_run "$@"' _
+
+python3 - "$manifest" "$out" <<'PY'
+import json, os, statistics, sys
+manifest, out = sys.argv[1], sys.argv[2]
+configs = ["default", "drop-diverged", "rotation", "both", "energy-gate"]
+runs = {}
+order = []
+for line in open(manifest):
+    name, c, seed, run = line.rstrip("\n").split("\t")
+    if name not in order:
+        order.append(name)
+    r = {"tracked": 0, "frames": 0, "init": -1, "ate_pct": None, "ate_m": None}
+    try:
+        j = json.load(open(os.path.join(run, "run.json")))
+        r.update(tracked=j["tracked_frames"], frames=j["frames"], init=j.get("init_frame", -1))
+    except (OSError, ValueError, KeyError):
+        pass
+    try:
+        e = json.load(open(os.path.join(run, "eval.json")))
+        r["ate_m"] = e["ate_rmse_m"]
+        r["ate_pct"] = 100.0 * e["ate_rmse_m"] / max(1e-9, e["gt_path_length_m"])
+    except (OSError, ValueError, KeyError):
+        pass
+    runs.setdefault((name, c), []).append(r)
+
+def meets(r):
+    if r["ate_pct"] is None or r["init"] is None or r["init"] < 0:
+        return False
+    after = r["frames"] - r["init"]
+    return after > 0 and r["tracked"] >= 0.98 * after and r["ate_pct"] <= 0.5
+
+def cell(rs):
+    tracked = statistics.median(r["tracked"] for r in rs)
+    ates = [r["ate_pct"] for r in rs if r["ate_pct"] is not None]
+    if not ates:
+        return f"{tracked:.0f} / -"
+    return f"{tracked:.0f} / {statistics.median(ates):.2f} ({min(ates):.2f}-{max(ates):.2f})"
+
+lines = ["| sequence | frames | " + " | ".join(configs) + " |", "|---|---|" + "---|" * len(configs)]
+for name in order:
+    frames = runs[(name, configs[0])][0]["frames"]
+    lines.append(f"| {name} | {frames} | " + " | ".join(cell(runs[(name, c)]) for c in configs) + " |")
+lines.append("")
+lines.append("Cells: median tracked frames / median ATE in % of the path (min-max over seeds 1-3).")
+lines.append("")
+lines.append("| configuration | normal-light flights meeting the target (>= 2 of 3 seeds) | sum of median ATE %, simulated flights |")
+lines.append("|---|---|---|")
+for c in configs:
+    normal = [n for n in order if "_normal_" in n]
+    ok = [n for n in normal if sum(meets(r) for r in runs[(n, c)]) >= 2]
+    sim = [n for n in order if "_normal_" in n or "_dim_" in n]
+    total = sum(statistics.median([r["ate_pct"] if r["ate_pct"] is not None else 100.0 for r in runs[(n, c)]]) for n in sim)
+    lines.append(f"| {c} | {len(ok)} of {len(normal)}" + (f" ({', '.join(ok)})" if ok else "") + f" | {total:.1f} |")
+open(os.path.join(out, "tracker_study.md"), "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+PY
