@@ -67,17 +67,12 @@ for p in "${policies[@]}"; do
   printf 'tracker:\n  corner_policy:\n    policy: %s\nperception_enabled: false\n' "$p" > "$out/$p.yaml"
 done
 
+source bench/flights.sh
 # flight label, sequence folder, kind ("sim" or "darkened"), note
 flights=()
 for f in "${sim_flights[@]}"; do
   read -r scene light flight <<<"$f"
-  seq="$cache/${scene}_${light}_${flight}"
-  if [[ ! -f "$seq/frames.txt" ]]; then
-    echo "fast_study: simulating $scene $light $flight" >&2
-    rm -rf "$seq.tmp"
-    "$bin" simulate --scene "$scene" --light "$light" --flight "$flight" --out "$seq.tmp" --quiet >/dev/null
-    mv "$seq.tmp" "$seq"
-  fi
+  seq=$(simulated_flight "$bin" "$cache" "$scene" "$light" "$flight")
   flights+=("${scene}_${light}_${flight}|$seq|sim|simulated, $light light")
 done
 for c in "${real_clips[@]}"; do

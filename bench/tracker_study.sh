@@ -33,24 +33,13 @@ cache=.cache/sim
 [[ -x "$bin" ]] || { echo "tracker_study: no aeroptam binary at $bin (set AEROPTAM_BIN)" >&2; exit 1; }
 mkdir -p "$out" "$cache"
 
+source bench/flights.sh
 seqs=()
-scene=""
-while IFS= read -r line; do
-  if [[ "$line" =~ ^([a-z0-9-]+):\  ]]; then
-    scene=${BASH_REMATCH[1]}
-  elif [[ "$line" =~ ^\ \ ([a-z0-9-]+)(\ \(default\))?:\  ]]; then
-    for light in normal dim; do
-      label="${scene}_${light}_${BASH_REMATCH[1]}"
-      if [[ ! -f "$cache/$label/frames.txt" ]]; then
-        echo "tracker_study: simulating $label" >&2
-        rm -rf "$cache/$label.tmp"
-        "$bin" simulate --scene "$scene" --light "$light" --flight "${BASH_REMATCH[1]}" --out "$cache/$label.tmp" --quiet >/dev/null
-        mv "$cache/$label.tmp" "$cache/$label"
-      fi
-      seqs+=("$cache/$label")
-    done
-  fi
-done < <("$bin" simulate --list)
+while read -r scene flight; do
+  for light in normal dim; do
+    seqs+=("$(simulated_flight "$bin" "$cache" "$scene" "$light" "$flight")")
+  done
+done < <(builtin_flights "$bin")
 (( ${#seqs[@]} > 0 )) || { echo "tracker_study: aeroptam simulate --list gave no flights" >&2; exit 1; }
 for clip in tum_fr1_xyz_37 tum_fr2_desk_20 crazyflie_fpv_office_147 crazyflie_fpv_hallway_91; do
   if [[ -f "$data/$clip/groundtruth.txt" ]]; then seqs+=("$data/$clip"); else echo "tracker_study: $data/$clip missing, skipped" >&2; fi

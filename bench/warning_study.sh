@@ -29,16 +29,8 @@ cache=.cache/sim
 mkdir -p "$out" "$cache"
 t_begin=$(date +%s)
 
-# scene flight pairs from the simulator's own list ("scene: ..." lines, then "  flight (default): ...").
-flights=()
-scene=""
-while IFS= read -r line; do
-  if [[ "$line" =~ ^([a-z0-9-]+):\  ]]; then
-    scene=${BASH_REMATCH[1]}
-  elif [[ "$line" =~ ^\ \ ([a-z0-9-]+)(\ \(default\))?:\  ]]; then
-    flights+=("$scene ${BASH_REMATCH[1]}")
-  fi
-done < <("$bin" simulate --list)
+source bench/flights.sh
+mapfile -t flights < <(builtin_flights "$bin")
 (( ${#flights[@]} > 0 )) || { echo "warning_study: aeroptam simulate --list gave no flights" >&2; exit 1; }
 
 detectors=(kmeans euclidean kmeans-paper)
@@ -52,13 +44,7 @@ for f in "${flights[@]}"; do
   read -r scene flight <<<"$f"
   for light in normal dim; do
     label="${scene}_${light}_${flight}"
-    seq="$cache/$label"
-    if [[ ! -f "$seq/frames.txt" ]]; then
-      echo "warning_study: simulating $scene $light $flight" >&2
-      rm -rf "$seq.tmp"
-      "$bin" simulate --scene "$scene" --light "$light" --flight "$flight" --out "$seq.tmp" --quiet >/dev/null
-      mv "$seq.tmp" "$seq"
-    fi
+    seq=$(simulated_flight "$bin" "$cache" "$scene" "$light" "$flight")
     for d in "${detectors[@]}"; do
       run="$out/runs/$label/$d"
       rm -rf "$run"
