@@ -94,52 +94,52 @@ system::SystemConfig deterministic_config() {
   return cfg;
 }
 
+// The issue's checks on a simulated flight: initialised within the first 2 s (60 frames at 30 Hz,
+// no key press), at least `tracked` of the frames after that with a pose, Sim3-aligned ATE
+// against the exact ground truth below `max_ate` of the path flown.
+void expect_tracked_accurately(const RunResult& r, const std::filesystem::path& seq, double tracked, double max_ate) {
+  ASSERT_GE(r.first_tracked, 0);
+  EXPECT_LT(r.first_tracked, 60);
+  EXPECT_GE(static_cast<double>(r.poses.size()), tracked * (r.frames - r.first_tracked));
+  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
+  ASSERT_TRUE(err.ok()) << err.error().message;
+  EXPECT_LT(err->ate.rmse, max_ate * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+}
+
 TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
   const auto seq = simulated("survey", 240);
   const auto r = run_system(seq, deterministic_config());
   ASSERT_EQ(r.frames, 240);
-  // Initialised within the first 2 s (60 frames at 30 Hz), with no key press.
-  ASSERT_GE(r.first_tracked, 0);
-  EXPECT_LT(r.first_tracked, 60);
-  // Tracked after that.
-  const int after = r.frames - r.first_tracked;
-  EXPECT_GE(static_cast<double>(r.poses.size()), 0.98 * after);
-  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
-  ASSERT_TRUE(err.ok()) << err.error().message;
-  // Sim3-aligned ATE against exact ground truth, relative to the path flown. Measured: 0.71% of
-  // the path over these 8 s (2.8% before the coarse stage yielded to a good prediction; the
-  // whole 24 s flight: 0.46%, the issue's target being 0.5%).
-  EXPECT_LT(err->ate.rmse, 0.015 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+  // Measured: 0.71% of the path over these 8 s (2.8% before the coarse stage yielded to a good
+  // prediction; the whole 24 s flight: 0.46%, the issue's target being 0.5%).
+  expect_tracked_accurately(r, seq, 0.98, 0.015);
 }
 
-// The two tracker options that are off by default (README, issue 4): both must still track the
+// The three tracker options that are off by default (README, issue 4): each must still track the
 // survey from initialisation to the end; dropping the matches whose sub-pixel refinement ran away
-// must make it more accurate than the default's 0.71 %.
+// and the energy gate must make it more accurate than the default's 0.71 %.
 TEST(SystemSim, DroppingDivergedMatchesTracksTheSurveyWithinTheTarget) {
   const auto seq = simulated("survey", 240);
   auto cfg = deterministic_config();
   cfg.tracker.find.drop_diverged = true;
-  const auto r = run_system(seq, cfg);
-  ASSERT_GE(r.first_tracked, 0);
-  EXPECT_LT(r.first_tracked, 60);
-  EXPECT_GE(static_cast<double>(r.poses.size()), 0.98 * (r.frames - r.first_tracked));
-  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
-  ASSERT_TRUE(err.ok()) << err.error().message;
   // Measured: 0.27 % of the path (default: 0.71 %); the issue's target is 0.5 %.
-  EXPECT_LT(err->ate.rmse, 0.005 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+  expect_tracked_accurately(run_system(seq, cfg), seq, 0.98, 0.005);
 }
 
 TEST(SystemSim, RotationEstimatorKeepsTrackingTheSurvey) {
   const auto seq = simulated("survey", 240);
   auto cfg = deterministic_config();
   cfg.tracker.rotation_estimator = true;
-  const auto r = run_system(seq, cfg);
-  ASSERT_GE(r.first_tracked, 0);
-  EXPECT_GE(static_cast<double>(r.poses.size()), 0.98 * (r.frames - r.first_tracked));
-  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
-  ASSERT_TRUE(err.ok()) << err.error().message;
   // Measured: 0.74 % of the path (default: 0.71 %).
-  EXPECT_LT(err->ate.rmse, 0.015 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+  expect_tracked_accurately(run_system(seq, cfg), seq, 0.98, 0.015);
+}
+
+TEST(SystemSim, EnergyGateTracksTheSurveyWithinTheTarget) {
+  const auto seq = simulated("survey", 240);
+  auto cfg = deterministic_config();
+  cfg.tracker.find.max_zmssd_per_energy = 0.7;
+  // Measured: 0.28 % of the path (default: 0.71 %).
+  expect_tracked_accurately(run_system(seq, cfg), seq, 0.98, 0.005);
 }
 
 TEST(SystemSim, DeterministicModeGivesIdenticalTrajectories) {
@@ -186,13 +186,7 @@ TEST(SystemSim, ThreadedMappingTracksTheSameFlight) {
   system::SystemConfig cfg;
   cfg.deterministic = false;
   cfg.pace_to_mapper = true;
-  const auto r = run_system(seq, cfg);
-  ASSERT_GE(r.first_tracked, 0);
-  EXPECT_LT(r.first_tracked, 60);
-  EXPECT_GE(static_cast<double>(r.poses.size()), 0.9 * (r.frames - r.first_tracked));
-  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
-  ASSERT_TRUE(err.ok()) << err.error().message;
-  EXPECT_LT(err->ate.rmse, 0.04 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+  expect_tracked_accurately(run_system(seq, cfg), seq, 0.9, 0.04);
 }
 
 TEST(SystemSim, ThreadedFreeRunningKeepsAConsistentMap) {
