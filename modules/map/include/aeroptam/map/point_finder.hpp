@@ -35,7 +35,7 @@ struct FindConfig {
   /// squared deviations from its mean): PTAM's absolute maximum accepts almost anything for a
   /// low-contrast template; 0.7 is roughly a normalised cross-correlation above 0.65. Off (0) by
   /// default: on the normal-light simulated flights 0.7 takes the long flights from 3-31 % to
-  /// 0.1-0.4 % of the path where they stay tracked, but the tracker then loses the close
+  /// 0.1-1.0 % of the path where they stay tracked, but the tracker then loses the close
   /// approaches and every dim flight, and the real office clip at once (README, tracker study).
   double max_zmssd_per_energy = 0.0;
   bool subpixel = true;                     ///< refine the match to sub-pixel
