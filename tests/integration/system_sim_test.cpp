@@ -121,7 +121,7 @@ TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
 TEST(SystemSim, DroppingDivergedMatchesTracksTheSurveyWithinTheTarget) {
   const auto seq = simulated("survey", 240);
   auto cfg = deterministic_config();
-  cfg.tracker.find.drop_diverged = true;
+  cfg.tracker.drop_diverged = true;
   // Measured: 0.27 % of the path (default: 0.71 %); the target is 0.5 %.
   expect_tracked_accurately(run_system(seq, cfg), seq, 0.98, 0.005);
 }

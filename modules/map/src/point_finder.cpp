@@ -60,8 +60,7 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
     found.subpix = o.status;
     if (o.status == image::SubPixStatus::kConverged) {
       pos = o.result.pos;
-      found.refined = true;
-    } else if (!config.keep_unrefined || (config.drop_diverged && o.status == image::SubPixStatus::kDiverged)) {
+    } else if (!config.keep_unrefined) {
       return std::nullopt;
     }
   }

@@ -127,7 +127,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("max_zmssd", c.find.max_zmssd);
   v("subpixel", c.find.subpixel);
   v("keep_unrefined", c.find.keep_unrefined);
-  v("drop_diverged", c.find.drop_diverged);
+  v("drop_diverged", c.drop_diverged);
   v("max_zmssd_per_energy", c.find.max_zmssd_per_energy);
   v("subpixel_iterations", c.find.subpix.max_iterations);
   v("subpixel_max_shift_px", c.find.subpix.max_shift_px);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <fmt/format.h>
 
 #include "aeroptam/core/median.hpp"
@@ -167,7 +168,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
         const auto* src = source_of(p);
         if (!src) continue;
         const auto hit = map::find_point(c.pred, p, *src, f, radius, config_.find);
-        if (!hit) continue;
+        if (!hit || (config_.drop_diverged && hit->subpix == image::SubPixStatus::kDiverged)) continue;
         ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
         shifts.push_back((hit->uv - c.pred.uv).norm());
       }
@@ -196,10 +197,8 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     order.resize(static_cast<size_t>(config_.fine_max_points));
     std::sort(order.begin(), order.end());
   }
-  // The matches whose sub-pixel refinement ran away are mostly wrong (find.drop_diverged): with
-  // that option the pose is computed without them, and with them only when it fails without.
-  map::FindConfig find = config_.find;
-  find.drop_diverged = false;
+  // The matches whose sub-pixel refinement ran away are mostly wrong (drop_diverged): with that
+  // option the pose is computed without them, and with them only when it fails without.
   struct Hit {
     PoseMeasurement m;
     map::Measurement meas;
@@ -213,7 +212,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     const auto* src = source_of(p);
     if (!src) continue;
     ++a.attempted[static_cast<size_t>(c.pred.search_level)];
-    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, find);
+    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, config_.find);
     if (!hit) continue;
     hits.push_back({{p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))},
                     {p.id, hit->uv, hit->level, false},
@@ -246,7 +245,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     b.quality = assess(b, false);
     return b;
   };
-  const bool drop = config_.find.drop_diverged;
+  const bool drop = config_.drop_diverged;
   Attempt best = solve(!drop);
   if (drop && best.quality != TrackingStatus::kGood) {
     // Not GOOD without them: the diverged matches may be what carries a hard frame (blur, noise).
@@ -282,8 +281,8 @@ bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatur
 FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, const std::vector<SE3>& relocalisation_poses) {
   ++frame_index_;
   // The rotation estimator compares with the frame just before, whatever became of it.
-  const image::SmallBlurryImage previous = std::move(previous_sbi_);
-  previous_sbi_ = frame->sbi;
+  image::SmallBlurryImage previous;
+  if (config_.rotation_estimator) previous = std::exchange(previous_sbi_, frame->sbi);
   FrameResult r;
   r.index = frame_index_;
   r.t = frame->t;
@@ -364,7 +363,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
 
   // ---- tracking ---------------------------------------------------------------------------
   Vec6 motion = velocity_;
-  if (config_.rotation_estimator && !previous.empty() && previous.size() == frame->sbi.size()) {
+  if (!previous.empty() && previous.size() == frame->sbi.size()) {
     // PTAM's ApplyMotionModel with the rotation estimator: the thumbnail alignment explains the
     // image motion as a rotation, so the sideways translation of the motion model is dropped.
     const auto al = frame->sbi.align_to(previous, config_.rotation_iterations);

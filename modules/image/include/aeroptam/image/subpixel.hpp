@@ -57,8 +57,8 @@ struct SubPixOutcome {
   SubPixResult result;
 };
 
-/// refine_subpixel with the reason of a failure and the last iterate (the tracker keeps matches
-/// that did not converge but stayed close and drops the ones that ran away).
+/// refine_subpixel with the reason of a failure and the last iterate (the tracker can tell matches
+/// that ran away, mostly wrong ones, from those that merely did not converge).
 SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, const Vec2& start,
                                       const SubPixConfig& config = {});
 

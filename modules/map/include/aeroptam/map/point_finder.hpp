@@ -43,13 +43,6 @@ struct FindConfig {
   /// (PTAM ignores the refinement's outcome; on textured or slightly mis-warped patches the
   /// 6x6 Gauss-Newton often fails to meet its 0.03 px test although the match is right).
   bool keep_unrefined = true;
-  /// With keep_unrefined, still drop the matches whose refinement ran away (moved more than
-  /// subpix.max_shift_px): on the simulated flights their median reprojection error after the pose
-  /// update is 4-7 px against 0.2-0.8 px for converged ones, so most are wrong matches. The
-  /// tracker's fine stage then solves without them and falls back to all matches on frames that
-  /// are not GOOD without them. Off by default: far more accurate on the normal-light simulated
-  /// flights, but the real office clip loses tracking in 2 of 3 sampling seeds (README).
-  bool drop_diverged = false;
   image::SubPixConfig subpix;               ///< settings of the refinement
 };
 
@@ -57,8 +50,9 @@ struct FoundPoint {
   Vec2 uv = Vec2::Zero();  ///< level-0 pixel of the match
   int level = 0;           ///< level it was found on
   int score = 0;           ///< ZMSSD of the integer match
-  bool refined = false;    ///< sub-pixel refinement converged
-  image::SubPixStatus subpix = image::SubPixStatus::kFlat;  ///< how the refinement ended
+  /// How the sub-pixel refinement ended (kConverged: uv is refined; kFlat also when refinement is
+  /// off). The caller decides what to do with matches that ran away (tracker.drop_diverged).
+  image::SubPixStatus subpix = image::SubPixStatus::kFlat;
 };
 
 /// Searches `target` for a predicted point whose source patch lives in `source`, within

@@ -62,6 +62,14 @@ struct TrackerConfig {
   double fine_radius_after_coarse_px = 5;   ///< PTAM: 5 once the coarse stage has corrected the pose
   PoseUpdateConfig pose;
   map::FindConfig find;
+  /// With find.keep_unrefined, still leave out the matches whose refinement ran away (moved more
+  /// than find.subpix.max_shift_px): on the simulated flights their median reprojection error
+  /// after the pose update is 4-7 px against 0.2-0.8 px for converged ones, so most are wrong
+  /// matches. The coarse stage drops them; the fine stage solves without them and falls back to
+  /// all matches on frames that are not GOOD without them. Off by default: far more accurate on
+  /// the normal-light simulated flights, but the real office clip loses tracking in 2 of 3
+  /// sampling seeds (README, tracker study).
+  bool drop_diverged = false;
   /// Quality: GOOD when found/attempted > good_ratio; BAD when the found fraction of the two
   /// coarsest levels < lost_ratio (with more than min_coarse_attempted attempted); DODGY between.
   double good_ratio = 0.3;
