@@ -126,7 +126,7 @@ for name in order:
     frames = runs[(name, configs[0])][0]["frames"]
     lines.append(f"| {name} | {frames} | " + " | ".join(cell(runs[(name, c)]) for c in configs) + " |")
 lines.append("")
-lines.append("Cells: median tracked frames / median ATE in % of the path (min-max over seeds 1-3).")
+lines.append("Cells: median tracked frames / median ATE in % of the path (min-max over seeds 1-3); in the sum below a run without an ATE counts 100 %.")
 lines.append("")
 lines.append("| configuration | normal-light flights meeting the target (>= 2 of 3 seeds) | sum of median ATE %, simulated flights |")
 lines.append("|---|---|---|")
