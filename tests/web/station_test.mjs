@@ -160,7 +160,10 @@ async function getJson(base, p) {
 const port = await freePort();
 const base = `http://127.0.0.1:${port}/`;
 const serverLog = fs.createWriteStream(path.join(ARTIFACTS, 'aeroptam.log'));
-const args = ['run', SEQ, '--out', OUT, '--serve', `127.0.0.1:${port}`, '--speed', '1'];
+// --pace: each frame waits for the mapper, so the map (and the warnings this test follows) is the
+// one a machine fast enough for the input would build, whatever the load (sanitizer builds, other
+// tests on the other core); without it a slow run's map can leave a warning up at the end.
+const args = ['run', SEQ, '--out', OUT, '--serve', `127.0.0.1:${port}`, '--speed', '1', '--pace'];
 log(`starting ${BIN} ${args.join(' ')}`);
 const server = spawn(BIN, args, { stdio: ['ignore', 'pipe', 'pipe'] });
 let serverExit = null;  // {code, signal}
