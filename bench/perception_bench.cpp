@@ -8,12 +8,19 @@
 //                         full noise filter + warm-started K-means;
 //     mode 2 "cold":      a fresh Perception (first frame, k-means++ seeding + Lloyd from scratch);
 //     mode 3 "keyframe":  50 points (with ids) appear or disappear each frame, as when the mapper
-//                         adds a keyframe: noise filter (k-d tree build + radius counts) + warm
-//                         K-means with bounds carried by id.
+//                         adds a keyframe (or culls points): noise filter (incremental, a full
+//                         pass every 25 frames: rebuild_fraction 0.25 of 5000 = 1250 changes) +
+//                         warm K-means with bounds carried by id;
+//     mode 4 "growth":    a sliding window over a stream of room samples: every frame 50 new
+//                         points (new ids) arrive and the 50 oldest leave.
+//   BM_PerceptionFrameFullNoise/<mode>: noise filter counted from scratch on every change
+//                         (rebuild_fraction 0: the cost of a full pass, and of the filter before
+//                         it was incremental).
 //   BM_PerceptionFrameNoNoise/<mode>: K-means without the neighbourhood noise filter.
 //   BM_PerceptionFrameEuclidean/<mode>: the same with the region-growing detector.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <random>
 
 #include "aeroptam/perception/detector.hpp"
@@ -84,15 +91,32 @@ void BM_KMeansCold(benchmark::State& state) {
 }
 BENCHMARK(BM_KMeansCold)->Arg(25)->Arg(100)->Unit(benchmark::kMicrosecond);
 
-void run_frames(benchmark::State& state, perc::DetectorKind kind, bool noise = true) {
+// Mode 4's stream: 40 rooms' worth of samples, each room shuffled, so that any window of 5000
+// consecutive points covers the whole room.
+const std::vector<Vec3>& stream() {
+  static const std::vector<Vec3> s = [] {
+    std::vector<Vec3> all;
+    std::mt19937 rng(3);
+    for (uint32_t r = 1; r <= 40; ++r) {
+      auto pts = room(r);
+      std::shuffle(pts.begin(), pts.end(), rng);
+      all.insert(all.end(), pts.begin(), pts.end());
+    }
+    return all;
+  }();
+  return s;
+}
+
+void run_frames(benchmark::State& state, perc::DetectorKind kind, bool noise = true, double rebuild_fraction = 0.25) {
   const int mode = static_cast<int>(state.range(0));
   perc::PerceptionConfig cfg;
   cfg.detector.kind = kind;
   cfg.detector.kmeans.noise.enabled = noise;
+  cfg.detector.kmeans.noise.rebuild_fraction = rebuild_fraction;
   // Two snapshots that differ by a small refinement of every point.
   const auto a = room(1);
   auto b = a;
-  std::vector<uint64_t> ids(a.size());
+  std::vector<uint64_t> ids(std::max(a.size(), stream().size()));
   for (size_t i = 0; i < ids.size(); ++i) ids[i] = i;
   std::mt19937 rng(9);
   std::normal_distribution<double> g(0.0, 0.002);
@@ -111,6 +135,12 @@ void run_frames(benchmark::State& state, perc::DetectorKind kind, bool noise = t
       in.points_w = std::span<const Vec3>(pts.data(), n);
       in.point_ids = std::span<const uint64_t>(ids.data(), n);
     }
+    if (mode == 4) {
+      const size_t n = a.size();
+      const size_t start = 50 * static_cast<size_t>(frame) % (stream().size() - n);
+      in.points_w = std::span<const Vec3>(stream().data() + start, n);
+      in.point_ids = std::span<const uint64_t>(ids.data() + start, n);
+    }
     ++frame;
     return in;
   };
@@ -127,14 +157,20 @@ void run_frames(benchmark::State& state, perc::DetectorKind kind, bool noise = t
     benchmark::DoNotOptimize(f.obstacles.data());
   }
   state.counters["obstacles"] = static_cast<double>(obstacles);
-  state.SetLabel(mode == 0 ? "unchanged" : mode == 1 ? "refined" : mode == 2 ? "cold" : "keyframe");
+  const char* labels[] = {"unchanged", "refined", "cold", "keyframe", "growth"};
+  state.SetLabel(labels[mode]);
 }
 
 void BM_PerceptionFrame(benchmark::State& state) { run_frames(state, perc::DetectorKind::kKMeans); }
-BENCHMARK(BM_PerceptionFrame)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PerceptionFrame)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Unit(benchmark::kMicrosecond);
+
+void BM_PerceptionFrameFullNoise(benchmark::State& state) {
+  run_frames(state, perc::DetectorKind::kKMeans, true, 0.0);
+}
+BENCHMARK(BM_PerceptionFrameFullNoise)->Arg(3)->Arg(4)->Unit(benchmark::kMicrosecond);
 
 void BM_PerceptionFrameNoNoise(benchmark::State& state) { run_frames(state, perc::DetectorKind::kKMeans, false); }
-BENCHMARK(BM_PerceptionFrameNoNoise)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PerceptionFrameNoNoise)->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Unit(benchmark::kMicrosecond);
 
 void BM_PerceptionFrameEuclidean(benchmark::State& state) { run_frames(state, perc::DetectorKind::kEuclidean); }
 BENCHMARK(BM_PerceptionFrameEuclidean)->Arg(0)->Arg(1)->Arg(3)->Unit(benchmark::kMicrosecond);

@@ -39,13 +39,6 @@ std::vector<Obstacle> with_distances(std::vector<Obstacle> obstacles, std::span<
 
 }  // namespace
 
-Status NoiseFilterConfig::validate() const {
-  if (min_neighbours < 1) return field_error("kmeans.noise.min_neighbours", "expected >= 1");
-  if (!(radius >= 0.0)) return field_error("kmeans.noise.radius", "expected >= 0 (0 = automatic)");
-  if (!(radius_factor > 0.0)) return field_error("kmeans.noise.radius_factor", "expected > 0");
-  return {};
-}
-
 Status KMeansDetectorConfig::validate() const {
   if (clu_thresh < 1) return field_error("kmeans.clu_thresh", "expected >= 1");
   if (points_per_cluster < 1) return field_error("kmeans.points_per_cluster", "expected >= 1");
@@ -143,13 +136,15 @@ void set_camera_distances(std::span<const Vec3> points_w, const Vec3& camera_w, 
 }
 
 // ---------------------------------------------------------------------------------------------
-KMeansDetector::KMeansDetector(KMeansDetectorConfig config) : config_(std::move(config)), rng_(config_.kmeans.seed) {
+KMeansDetector::KMeansDetector(KMeansDetectorConfig config)
+    : config_(std::move(config)), rng_(config_.kmeans.seed), noise_(config_.noise) {
   const Status s = config_.validate();
   AEROPTAM_CHECK(s.ok(), s.ok() ? std::string() : s.error().message);
 }
 
 void KMeansDetector::reset() {
   rng_.seed(config_.kmeans.seed);
+  noise_.reset();
   last_ = {};
   kept_.clear();
   kept_points_.clear();
@@ -210,23 +205,9 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
     return {};
   }
 
-  // Noise filter: k-d tree over the map points, radius counts with early stop. A snapshot with the
-  // same structure (positions refined only) keeps last frame's verdicts.
-  if (!(same_structure && config_.noise.enabled)) {
-    kept_.clear();
-    if (config_.noise.enabled && pts.size() > 1) {
-      const PointKdTree tree(pts);
-      const double r =
-          config_.noise.radius > 0.0 ? config_.noise.radius : config_.noise.radius_factor * median_nn_distance(tree);
-      const auto need = static_cast<size_t>(config_.noise.min_neighbours) + 1;  // + the point itself
-      kept_.reserve(pts.size());
-      for (size_t i = 0; i < pts.size(); ++i)
-        if (tree.radius_count(pts[i], r, need) >= need) kept_.push_back(static_cast<uint32_t>(i));
-    } else {
-      kept_.resize(pts.size());
-      for (size_t i = 0; i < pts.size(); ++i) kept_[i] = static_cast<uint32_t>(i);
-    }
-  }
+  // Noise filter (incremental when the snapshot has ids). A snapshot with the same structure
+  // (positions refined only) keeps last frame's verdicts.
+  if (!(same_structure && config_.noise.enabled)) kept_ = noise_.update(pts, in.point_ids);
   kept_points_.clear();
   kept_points_.reserve(kept_.size());
   for (uint32_t i : kept_) kept_points_.push_back(pts[i]);

@@ -206,7 +206,8 @@ json to_json(const PerceptionConfig& c) {
                {{"enabled", km.noise.enabled},
                 {"min_neighbours", km.noise.min_neighbours},
                 {"radius", km.noise.radius},
-                {"radius_factor", km.noise.radius_factor}}}}},
+                {"radius_factor", km.noise.radius_factor},
+                {"rebuild_fraction", km.noise.rebuild_fraction}}}}},
             {"euclidean",
              {{"clu_thresh", eu.clu_thresh},
               {"max_cluster_size", eu.max_cluster_size},
@@ -269,6 +270,7 @@ Result<PerceptionConfig> perception_config_from_json(const json& j, const std::s
       n.get("min_neighbours", km.noise.min_neighbours);
       n.get("radius", km.noise.radius);
       n.get("radius_factor", km.noise.radius_factor);
+      n.get("rebuild_fraction", km.noise.rebuild_fraction);
       n.finish();
       r.finish();
     }

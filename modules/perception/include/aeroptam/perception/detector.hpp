@@ -37,9 +37,11 @@
 // points within r is noise and is left out of the clustering (PTAM keeps some outliers; K-means
 // would otherwise pull centres towards them, stretch boxes, and an outlier near the camera would
 // become a cluster's "nearest point"). r = 4 x the median nearest-neighbour distance of the
-// snapshot (estimated on at most 256 points), so the rule needs no metric scale. It costs a k-d
-// tree build and one radius count per point (~1.1 ms for 5000 points), only when points are added
-// or removed; noise.enabled = false saves that.
+// snapshot (estimated on at most 256 points), so the rule needs no metric scale. A full pass costs
+// a k-d tree build and one radius count per point (~1.1 ms for 5000 points); with point ids the
+// filter applies added and removed points incrementally (noise_filter.hpp) and makes a full pass
+// only after a quarter of the points changed (noise.rebuild_fraction); noise.enabled = false
+// saves it all.
 // Warm start (default on): the map changes little from frame to frame, so Lloyd starts from last
 // frame's centres (k-means++ D^2 sampling adds centres when k grows, D^2 taken to each point's
 // assigned centre; the least populated centres are dropped when k shrinks), and every point that
@@ -66,6 +68,7 @@
 #include "aeroptam/core/result.hpp"
 #include "aeroptam/perception/kdtree.hpp"
 #include "aeroptam/perception/kmeans.hpp"
+#include "aeroptam/perception/noise_filter.hpp"
 #include "aeroptam/perception/types.hpp"
 
 namespace aeroptam::perception {
@@ -80,17 +83,6 @@ class ObstacleDetector {
   virtual std::string_view name() const = 0;
   /// Forgets what was carried across frames (warm start, cache), e.g. after a map reset.
   virtual void reset() {}
-};
-
-/// Neighbourhood noise filter (k-d tree radius counts).
-struct NoiseFilterConfig {
-  bool enabled = true;
-  /// A point with fewer than this many other points within the radius is noise.
-  int min_neighbours = 3;
-  /// Radius in map units; 0 = automatic: radius_factor x median nearest-neighbour distance.
-  double radius = 0.0;
-  double radius_factor = 4.0;
-  Status validate() const;
 };
 
 enum class KChoice {
@@ -170,6 +162,7 @@ class KMeansDetector final : public ObstacleDetector {
  private:
   KMeansDetectorConfig config_;
   std::mt19937 rng_;
+  NoiseFilter noise_;
   KMeansResult last_;
   std::vector<uint32_t> kept_;      // input indices of the clustered points (noise filter verdicts)
   std::vector<Vec3> kept_points_;   // their positions, as clustered

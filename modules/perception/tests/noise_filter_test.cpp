@@ -1,0 +1,214 @@
+// The incremental noise filter against brute force: after any sequence of snapshots (points added,
+// removed, reordered), a point is kept iff at least min_neighbours other points of the snapshot
+// lie within r of it (positions unchanged here, so reference positions are the positions).
+#include "aeroptam/perception/noise_filter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include "aeroptam/perception/detector.hpp"
+
+namespace aeroptam::perception {
+namespace {
+
+// A clustered cloud with stray points: dense blobs (kept) and uniform noise (mostly dropped).
+std::vector<Vec3> cloud(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  std::normal_distribution<double> g(0.0, 0.3);
+  std::vector<Vec3> pts;
+  for (size_t i = 0; i < n; ++i) {
+    if (i % 5 == 0) {
+      pts.emplace_back(u(rng), u(rng), u(rng));
+    } else {
+      const double c = static_cast<double>(i % 7) - 3.0;
+      pts.emplace_back(c + g(rng), 0.5 * c + g(rng), g(rng));
+    }
+  }
+  return pts;
+}
+
+std::vector<uint32_t> brute_kept(const std::vector<Vec3>& pts, double r, int min_neighbours) {
+  std::vector<uint32_t> kept;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    int c = 0;
+    for (size_t j = 0; j < pts.size(); ++j)
+      if (j != i && squared_distance(pts[i], pts[j]) <= r * r) ++c;
+    if (c >= min_neighbours) kept.push_back(static_cast<uint32_t>(i));
+  }
+  return kept;
+}
+
+// A snapshot: points of `all` selected by id (id = index into all), in the given order.
+struct Snapshot {
+  std::vector<Vec3> points;
+  std::vector<uint64_t> ids;
+};
+
+Snapshot take(const std::vector<Vec3>& all, const std::vector<uint64_t>& ids) {
+  Snapshot s;
+  s.ids = ids;
+  for (uint64_t id : ids) s.points.push_back(all[id]);
+  return s;
+}
+
+std::vector<uint64_t> range(uint64_t from, uint64_t to) {
+  std::vector<uint64_t> v(to - from);
+  std::iota(v.begin(), v.end(), from);
+  return v;
+}
+
+TEST(NoiseFilter, FullPassMatchesBruteForce) {
+  const auto pts = cloud(800, 1);
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.35;
+  NoiseFilter f(cfg);
+  const auto& kept = f.update(pts, {});
+  EXPECT_FALSE(f.last_was_incremental());
+  const auto expected = brute_kept(pts, 0.35, cfg.min_neighbours);
+  EXPECT_EQ(kept, expected);
+  // The cloud has both: blobs kept, most stray points dropped.
+  EXPECT_GT(expected.size(), 500u);
+  EXPECT_LT(expected.size(), 780u);
+}
+
+TEST(NoiseFilter, AddedAndRemovedPointsGiveTheVerdictsOfAFullPass) {
+  const auto all = cloud(1500, 2);
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.3;
+  cfg.rebuild_fraction = 10.0;  // never a full pass after the first: every step below is incremental
+  NoiseFilter f(cfg);
+  std::vector<uint64_t> ids = range(0, 1000);
+  std::mt19937 rng(7);
+  for (int step = 0; step < 12; ++step) {
+    const Snapshot s = take(all, ids);
+    const auto& kept = f.update(s.points, s.ids);
+    EXPECT_EQ(f.last_was_incremental(), step > 0) << "step " << step;
+    ASSERT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours)) << "step " << step;
+    // Next snapshot: remove some points (from anywhere), add new ones (a keyframe's worth, some
+    // into the blobs, some stray), occasionally bring back a removed id.
+    std::shuffle(ids.begin(), ids.end(), rng);
+    ids.resize(ids.size() - 20 - static_cast<size_t>(step));
+    for (uint64_t id = 1000 + 40 * static_cast<uint64_t>(step); id < 1040 + 40 * static_cast<uint64_t>(step); ++id)
+      ids.push_back(id);
+    if (step % 3 == 2) std::sort(ids.begin(), ids.end());  // sorted and unsorted ids
+  }
+}
+
+// A dense blob saturates the full pass's counts (they become lower bounds); removing part of it
+// takes the bounds below min_neighbours while the true counts stay above: the points must be
+// counted again, not declared noise.
+TEST(NoiseFilter, RemovalsFromADenseBlobKeepTheRestOfIt) {
+  std::vector<Vec3> all;
+  for (int i = 0; i < 20; ++i) all.emplace_back(0.01 * i, 0.0, 0.0);  // 20 points within 0.2
+  for (int i = 0; i < 20; ++i) all.emplace_back(5.0 + 0.01 * i, 0.0, 0.0);  // a second blob
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.5;
+  cfg.rebuild_fraction = 10.0;
+  NoiseFilter f(cfg);
+  EXPECT_EQ(f.update(all, range(0, 40)).size(), 40u);
+  // Remove 9 of the first blob: 11 points left, each with 10 neighbours.
+  const auto s = take(all, range(9, 40));
+  const auto& kept = f.update(s.points, s.ids);
+  EXPECT_TRUE(f.last_was_incremental());
+  EXPECT_EQ(kept.size(), 31u);
+  EXPECT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+  // Remove all but 3 of it: those are noise now.
+  const auto t = take(all, range(17, 40));
+  EXPECT_EQ(f.update(t.points, t.ids), brute_kept(t.points, cfg.radius, cfg.min_neighbours));
+  EXPECT_EQ(f.update(t.points, t.ids).size(), 20u);
+}
+
+TEST(NoiseFilter, AFullPassComesBackWhenManyPointsChanged) {
+  const auto all = cloud(2000, 3);
+  NoiseFilterConfig cfg;  // automatic radius, rebuild after a quarter changed
+  NoiseFilter f(cfg);
+  f.update(take(all, range(0, 1000)).points, range(0, 1000));
+  const double r0 = f.radius();
+  EXPECT_GT(r0, 0.0);
+  // 200 new points: 20 % of the counted ones, incremental; the radius is the full pass's.
+  auto s = take(all, range(0, 1200));
+  f.update(s.points, s.ids);
+  EXPECT_TRUE(f.last_was_incremental());
+  EXPECT_EQ(f.radius(), r0);
+  EXPECT_EQ(f.update(s.points, s.ids), brute_kept(s.points, r0, cfg.min_neighbours));
+  // 100 more: 30 % since the full pass: a full pass, radius recomputed on this snapshot.
+  s = take(all, range(0, 1300));
+  const auto& kept = f.update(s.points, s.ids);
+  EXPECT_FALSE(f.last_was_incremental());
+  EXPECT_EQ(kept, brute_kept(s.points, f.radius(), cfg.min_neighbours));
+}
+
+TEST(NoiseFilter, SnapshotsWithoutIdsOrWithRepeatedIdsAreCountedFromScratch) {
+  const auto all = cloud(600, 4);
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.3;
+  NoiseFilter f(cfg);
+  auto s = take(all, range(0, 500));
+  f.update(s.points, s.ids);
+  s = take(all, range(0, 510));
+  f.update(s.points, {});
+  EXPECT_FALSE(f.last_was_incremental());
+  f.update(s.points, s.ids);
+  std::vector<uint64_t> ids = range(0, 520);
+  ids.push_back(3);  // id 3 twice
+  s = take(all, ids);
+  const auto& kept = f.update(s.points, s.ids);
+  EXPECT_FALSE(f.last_was_incremental());
+  EXPECT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+  // rebuild_fraction 0: never incremental.
+  cfg.rebuild_fraction = 0.0;
+  NoiseFilter g(cfg);
+  g.update(take(all, range(0, 500)).points, range(0, 500));
+  g.update(take(all, range(0, 501)).points, range(0, 501));
+  EXPECT_FALSE(g.last_was_incremental());
+}
+
+TEST(NoiseFilter, DisabledKeepsEveryPoint) {
+  NoiseFilterConfig cfg;
+  cfg.enabled = false;
+  NoiseFilter f(cfg);
+  const auto pts = cloud(50, 5);
+  EXPECT_EQ(f.update(pts, {}).size(), pts.size());
+}
+
+TEST(NoiseFilter, ValidationNamesTheField) {
+  NoiseFilterConfig cfg;
+  cfg.rebuild_fraction = -1.0;
+  const Status s = cfg.validate();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("perception.kmeans.noise.rebuild_fraction"), std::string::npos) << s.error().message;
+}
+
+// The detector gives the same obstacles whether its noise filter updates incrementally or counts
+// every snapshot from scratch (fixed radius, positions unchanged: the verdicts are equal).
+TEST(NoiseFilter, DetectorObstaclesDoNotDependOnIncrementalUpdates) {
+  const auto all = cloud(3000, 6);
+  KMeansDetectorConfig inc;
+  inc.noise.radius = 0.3;
+  inc.noise.rebuild_fraction = 10.0;
+  KMeansDetectorConfig full = inc;
+  full.noise.rebuild_fraction = 0.0;
+  KMeansDetector a(inc), b(full);
+  for (uint64_t n = 1000; n <= 3000; n += 100) {
+    const auto ids = range(n / 4, n);  // old points go, new ones come
+    const Snapshot s = take(all, ids);
+    PerceptionInput in;
+    in.points_w = s.points;
+    in.point_ids = s.ids;
+    const auto oa = a.detect(in);
+    const auto ob = b.detect(in);
+    ASSERT_EQ(a.last_kept(), b.last_kept()) << n;
+    ASSERT_EQ(oa.size(), ob.size()) << n;
+    for (size_t i = 0; i < oa.size(); ++i) {
+      EXPECT_EQ(oa[i].members, ob[i].members) << n;
+      EXPECT_EQ(oa[i].centre_w, ob[i].centre_w) << n;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace aeroptam::perception
