@@ -4,7 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <string>
-#include <unordered_map>
+
+#include "aeroptam/perception/id_match.hpp"
 
 namespace aeroptam::perception {
 namespace {
@@ -176,22 +177,9 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
       // prev_slot[new index] = slot among last frame's kept points, matched by id.
       std::vector<int32_t> prev_kept_slot(prev_ids_.size(), -1);
       for (size_t j = 0; j < kept_.size(); ++j) prev_kept_slot[kept_[j]] = static_cast<int32_t>(j);
-      const auto& old_ids = prev_ids_;
-      const auto& new_ids = in.point_ids;
-      if (std::is_sorted(old_ids.begin(), old_ids.end()) && std::is_sorted(new_ids.begin(), new_ids.end())) {
-        // Ids in creation order (the usual map snapshot): a linear merge.
-        size_t a = 0;
-        for (size_t b = 0; b < new_ids.size(); ++b) {
-          while (a < old_ids.size() && old_ids[a] < new_ids[b]) ++a;
-          if (a < old_ids.size() && old_ids[a] == new_ids[b]) prev_slot[b] = prev_kept_slot[a];
-        }
-      } else {
-        std::unordered_map<uint64_t, uint32_t> old_index;
-        old_index.reserve(old_ids.size());
-        for (size_t i = 0; i < old_ids.size(); ++i) old_index.emplace(old_ids[i], static_cast<uint32_t>(i));
-        for (size_t b = 0; b < new_ids.size(); ++b)
-          if (auto it = old_index.find(new_ids[b]); it != old_index.end()) prev_slot[b] = prev_kept_slot[it->second];
-      }
+      const std::vector<int32_t> old_index = index_in_old(prev_ids_, in.point_ids);
+      for (size_t b = 0; b < old_index.size(); ++b)
+        if (old_index[b] >= 0) prev_slot[b] = prev_kept_slot[static_cast<size_t>(old_index[b])];
     }
   }
   remember(in, prev_points_, prev_ids_, prev_version_);

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <string>
-#include <unordered_map>
 
 #include "aeroptam/perception/detector.hpp"
+#include "aeroptam/perception/id_match.hpp"
 
 namespace aeroptam::perception {
 
@@ -102,19 +102,9 @@ bool NoiseFilter::incremental(std::span<const Vec3> points, std::span<const uint
   // Slot of every point of this snapshot (kNew when it was not in the last one).
   constexpr uint32_t kNew = UINT32_MAX;
   std::vector<uint32_t> slot(ids.size(), kNew);
-  if (std::is_sorted(prev_ids_.begin(), prev_ids_.end()) && std::is_sorted(ids.begin(), ids.end())) {
-    size_t a = 0;
-    for (size_t b = 0; b < ids.size(); ++b) {
-      while (a < prev_ids_.size() && prev_ids_[a] < ids[b]) ++a;
-      if (a < prev_ids_.size() && prev_ids_[a] == ids[b]) slot[b] = prev_slot_[a];
-    }
-  } else {
-    std::unordered_map<uint64_t, uint32_t> old;
-    old.reserve(prev_ids_.size());
-    for (size_t i = 0; i < prev_ids_.size(); ++i) old.emplace(prev_ids_[i], prev_slot_[i]);
-    for (size_t b = 0; b < ids.size(); ++b)
-      if (auto it = old.find(ids[b]); it != old.end()) slot[b] = it->second;
-  }
+  const std::vector<int32_t> old_index = index_in_old(prev_ids_, ids);
+  for (size_t b = 0; b < ids.size(); ++b)
+    if (old_index[b] >= 0) slot[b] = prev_slot_[static_cast<size_t>(old_index[b])];
   // Which live slots are still there; a repeated id (or slot) means the snapshot is not what the
   // ids say: count it from scratch.
   std::vector<uint8_t> seen(live_.size(), 0);
