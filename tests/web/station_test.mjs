@@ -411,14 +411,20 @@ async function browserChecks(page) {
         && rgb.length === 3 && rgb[0] > 180 && rgb[1] < 90 && rgb[2] < 110,
       `width ${banner.width}/${banner.vw}, height ${banner.height}, font ${banner.fontSize}px, bg ${banner.bg}`);
     check('obstacle list highlights the warned obstacle', banner.warnRows > 0, `${banner.warnRows} rows`);
-    // Cleared means off for CLEAR_HOLD_MS in a row, not a one-state flicker.
-    const cleared = await waitUntil(page, (hold) => document.getElementById('warning-banner')?.dataset.active === 'false'
-      && performance.now() - window.__station.bannerChangedAt >= hold, CLEAR_HOLD_MS, 30_000);
+    // Cleared means off for CLEAR_HOLD_MS in a row, not a one-state flicker. The banner's hidden
+    // flag is read in the same evaluation: a later warning (another obstacle) may show it again
+    // before a second evaluation runs.
+    const cleared = await waitUntil(page, (hold) => {
+      const el = document.getElementById('warning-banner');
+      const off = el?.dataset.active === 'false' && performance.now() - window.__station.bannerChangedAt >= hold;
+      if (off) window.__clearedBannerHidden = el.hidden;
+      return off;
+    }, CLEAR_HOLD_MS, 30_000);
     snap = await snapshot(page);
     check('warning banner clears after the approach', cleared,
       `${cleared ? `off since t ${snap.t} s or earlier, tracking ${snap.status}; ` : ''}${JSON.stringify(snap)}`);
     if (cleared) {
-      const hidden = await page.evaluate(() => document.getElementById('warning-banner').hidden);
+      const hidden = await page.evaluate(() => window.__clearedBannerHidden === true);
       check('cleared banner is hidden', hidden);
     }
   }
