@@ -5,6 +5,8 @@
 // compete inside the measurement.
 //
 //   BM_TrackSequence/tum_fr1_xyz_37:   640x480 real sequence of ../shared/data (skipped if absent)
+//   BM_TrackSequence/visp_cube_orbit_852: 852 real 640x480 frames of a camera orbiting a cube
+//                                        (../shared/data; the longest real sequence we have)
 //   BM_TrackSequence/sim_survey_640x480: simulated meeting-room survey, 240 frames, 640x480
 //   BM_TrackSequence/sim_survey_640x360: the same at the AR.Drone's 640x360
 // Counters: median_ms, p95_ms, max_ms of the per-frame times (manual time = their sum per pass),
@@ -14,6 +16,8 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <map>
+#include <string>
 
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/sim/sequence.hpp"
@@ -95,28 +99,35 @@ void run(benchmark::State& state, const Loaded& seq) {
   state.SetItemsProcessed(frames);
 }
 
-void BM_TrackTum(benchmark::State& state) {
-  static const Loaded seq = [] {
-    const fs::path dir = fs::path(AEROPTAM_DATA_DIR) / "tum_fr1_xyz_37";
-    if (!fs::exists(dir)) {
-      Loaded l;
-      l.error = dir.string() + " not found (real data folder absent)";
-      return l;
-    }
-    return load(dir);
-  }();
-  run(state, seq);
+const Loaded& real(const char* name) {
+  static std::map<std::string, Loaded> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  const fs::path dir = fs::path(AEROPTAM_DATA_DIR) / name;
+  Loaded l;
+  if (fs::exists(dir)) {
+    l = load(dir);
+  } else {
+    l.error = dir.string() + " not found (real data folder absent)";
+  }
+  return cache.emplace(name, std::move(l)).first->second;
 }
-void BM_TrackSim480(benchmark::State& state) {
+const Loaded& sim480() {
   static const Loaded seq = load(render_survey(640, 480));
-  run(state, seq);
+  return seq;
 }
-void BM_TrackSim360(benchmark::State& state) {
+const Loaded& sim360() {
   static const Loaded seq = load(render_survey(640, 360));
-  run(state, seq);
+  return seq;
 }
 
+void BM_TrackTum(benchmark::State& state) { run(state, real("tum_fr1_xyz_37")); }
+void BM_TrackVisp(benchmark::State& state) { run(state, real("visp_cube_orbit_852")); }
+void BM_TrackSim480(benchmark::State& state) { run(state, sim480()); }
+void BM_TrackSim360(benchmark::State& state) { run(state, sim360()); }
+
 BENCHMARK(BM_TrackTum)->Name("BM_TrackSequence/tum_fr1_xyz_37")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_TrackVisp)->Name("BM_TrackSequence/visp_cube_orbit_852")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_TrackSim480)->Name("BM_TrackSequence/sim_survey_640x480")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_TrackSim360)->Name("BM_TrackSequence/sim_survey_640x360")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 
