@@ -88,9 +88,14 @@ void NoiseFilter::full(std::span<const Vec3> points, std::span<const uint64_t> i
     exact_[i] = static_cast<size_t>(count_[i]) < cap;
     if (count_[i] >= config_.min_neighbours) kept_.push_back(static_cast<uint32_t>(i));
   }
-  prev_ids_.assign(ids.begin(), ids.end());
-  prev_slot_.resize(ids.size());
-  for (size_t i = 0; i < ids.size(); ++i) prev_slot_[i] = static_cast<uint32_t>(i);
+  // Ids are remembered only when there is one per point (else the next update is a full pass).
+  if (ids.size() == n) {
+    prev_ids_.assign(ids.begin(), ids.end());
+  } else {
+    prev_ids_.clear();
+  }
+  prev_slot_.resize(prev_ids_.size());
+  for (size_t i = 0; i < prev_slot_.size(); ++i) prev_slot_[i] = static_cast<uint32_t>(i);
   counted_at_full_ = n;
   changes_since_full_ = 0;
 }

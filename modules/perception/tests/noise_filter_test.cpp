@@ -159,6 +159,14 @@ TEST(NoiseFilter, SnapshotsWithoutIdsOrWithRepeatedIdsAreCountedFromScratch) {
   const auto& kept = f.update(s.points, s.ids);
   EXPECT_FALSE(f.last_was_incremental());
   EXPECT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+  // Fewer ids than points: counted from scratch, and so is the next snapshot.
+  s = take(all, range(0, 530));
+  const std::vector<uint64_t> short_ids = range(0, 100);
+  EXPECT_EQ(f.update(s.points, short_ids), brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+  EXPECT_FALSE(f.last_was_incremental());
+  s = take(all, range(0, 540));
+  EXPECT_EQ(f.update(s.points, s.ids), brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+  EXPECT_FALSE(f.last_was_incremental());
   // rebuild_fraction 0: never incremental.
   cfg.rebuild_fraction = 0.0;
   NoiseFilter g(cfg);

@@ -11,8 +11,8 @@
 // position, the one it had when it entered the filter; bundle adjustment moves points by far
 // less than r. A full pass (new k-d tree, automatic r recomputed, every count from scratch)
 // refreshes them when the points added and removed since the last full pass exceed
-// rebuild_fraction of the points it counted, on the first snapshot, on a snapshot without ids
-// or with a repeated id.
+// rebuild_fraction of the points it counted, on the first snapshot, on a snapshot without one id
+// per point, or on one where an id of the previous snapshot appears twice.
 // Invariant: after every update, a point is kept iff at least min_neighbours other live points lie
 // within r of its reference position, exactly what a full pass over the reference positions with
 // the same r gives (tested against brute force). Counts: one radius query per added or removed
