@@ -12,7 +12,7 @@ Status NoiseFilterConfig::validate() const {
   auto bad = [](const std::string& field, const std::string& what) {
     return make_error("", "perception.kmeans.noise." + field, what);
   };
-  if (min_neighbours < 1) return bad("min_neighbours", "expected >= 1");
+  if (min_neighbours < 1 || min_neighbours > 100000) return bad("min_neighbours", "expected in [1, 100000]");
   if (!(radius >= 0.0)) return bad("radius", "expected >= 0 (0 = automatic)");
   if (!(radius_factor > 0.0)) return bad("radius_factor", "expected > 0");
   if (!(rebuild_fraction >= 0.0)) return bad("rebuild_fraction", "expected >= 0 (0 = full pass on every change)");

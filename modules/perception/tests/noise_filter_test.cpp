@@ -82,6 +82,7 @@ TEST(NoiseFilter, AddedAndRemovedPointsGiveTheVerdictsOfAFullPass) {
   cfg.rebuild_fraction = 10.0;  // never a full pass after the first: every step below is incremental
   NoiseFilter f(cfg);
   std::vector<uint64_t> ids = range(0, 1000);
+  std::vector<uint64_t> returning;
   std::mt19937 rng(7);
   for (int step = 0; step < 12; ++step) {
     const Snapshot s = take(all, ids);
@@ -89,13 +90,79 @@ TEST(NoiseFilter, AddedAndRemovedPointsGiveTheVerdictsOfAFullPass) {
     EXPECT_EQ(f.last_was_incremental(), step > 0) << "step " << step;
     ASSERT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours)) << "step " << step;
     // Next snapshot: remove some points (from anywhere), add new ones (a keyframe's worth, some
-    // into the blobs, some stray), occasionally bring back a removed id.
+    // into the blobs, some stray), and bring back ids removed a step ago (their neighbourhoods
+    // have changed since).
     std::shuffle(ids.begin(), ids.end(), rng);
-    ids.resize(ids.size() - 20 - static_cast<size_t>(step));
+    const size_t keep = ids.size() - 20 - static_cast<size_t>(step);
+    std::vector<uint64_t> dropped(ids.begin() + static_cast<std::ptrdiff_t>(keep), ids.end());
+    ids.resize(keep);
     for (uint64_t id = 1000 + 40 * static_cast<uint64_t>(step); id < 1040 + 40 * static_cast<uint64_t>(step); ++id)
       ids.push_back(id);
+    ids.insert(ids.end(), returning.begin(), returning.end());
+    returning.assign(dropped.begin(), dropped.begin() + 5);
     if (step % 3 == 2) std::sort(ids.begin(), ids.end());  // sorted and unsorted ids
   }
+}
+
+// Points keep being counted where they entered the filter (their reference position) until the
+// next full pass, even when the snapshot moves them: bundle adjustment moves points by far less
+// than r, and a full pass follows once enough changed.
+TEST(NoiseFilter, AMovedPointIsCountedAtItsReferencePositionUntilTheNextFullPass) {
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 5; ++i) pts.emplace_back(0.01 * i, 0.0, 0.0);  // a blob of 5 at the origin
+  pts.emplace_back(3.0, 0.0, 0.0);                                    // a lone point
+  std::vector<uint64_t> ids = range(0, 6);
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.5;
+  cfg.rebuild_fraction = 10.0;
+  NoiseFilter f(cfg);
+  EXPECT_EQ(f.update(pts, ids), (std::vector<uint32_t>{0, 1, 2, 3, 4}));
+  // The lone point moves into the blob (same id) and a new point arrives next to its old place.
+  pts[5] = Vec3(0.05, 0.0, 0.0);
+  pts.emplace_back(3.1, 0.0, 0.0);
+  ids.push_back(6);
+  const auto& kept = f.update(pts, ids);
+  EXPECT_TRUE(f.last_was_incremental());
+  // Counted at its reference position (3, 0, 0): one neighbour (the new point), noise; the new
+  // point is counted against that reference too. The blob does not count the moved point.
+  EXPECT_EQ(kept, (std::vector<uint32_t>{0, 1, 2, 3, 4}));
+  NoiseFilter fresh(cfg);
+  EXPECT_EQ(fresh.update(pts, ids), (std::vector<uint32_t>{0, 1, 2, 3, 4, 5}));
+}
+
+// Recounts after removals must see the points added since the last full pass.
+TEST(NoiseFilter, RecountsAfterRemovalsSeeThePointsAddedSinceTheFullPass) {
+  std::vector<Vec3> all;
+  for (int i = 0; i < 20; ++i) all.emplace_back(0.01 * i, 0.0, 0.0);  // ids 0-19: a saturating blob
+  for (int i = 0; i < 3; ++i) all.emplace_back(0.01 * i, 0.05, 0.0);  // ids 20-22: added later
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.5;
+  cfg.rebuild_fraction = 10.0;
+  NoiseFilter f(cfg);
+  f.update(take(all, range(0, 20)).points, range(0, 20));
+  auto s = take(all, range(0, 23));
+  f.update(s.points, s.ids);
+  ASSERT_TRUE(f.last_was_incremental());
+  // Remove 18 of the blob: the 2 left have 1 blob neighbour + 3 added ones = 4 >= 3: kept.
+  std::vector<uint64_t> ids{18, 19, 20, 21, 22};
+  s = take(all, ids);
+  const auto& kept = f.update(s.points, s.ids);
+  EXPECT_TRUE(f.last_was_incremental());
+  EXPECT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+  EXPECT_EQ(kept.size(), 5u);
+}
+
+TEST(NoiseFilter, ResetForgetsEveryPoint) {
+  const auto all = cloud(300, 8);
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.3;
+  NoiseFilter f(cfg);
+  f.update(take(all, range(0, 200)).points, range(0, 200));
+  f.reset();
+  EXPECT_EQ(f.radius(), 0.0);
+  const auto s = take(all, range(100, 300));  // overlapping ids, other points
+  EXPECT_EQ(f.update(s.points, s.ids), brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+  EXPECT_FALSE(f.last_was_incremental());
 }
 
 // A dense blob saturates the full pass's counts (they become lower bounds); removing part of it
