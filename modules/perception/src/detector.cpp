@@ -147,7 +147,6 @@ void KMeansDetector::reset() {
   rng_.seed(config_.kmeans.seed);
   noise_.reset();
   last_ = {};
-  kept_.clear();
   kept_points_.clear();
   clusters_.clear();
   prev_points_.clear();
@@ -162,7 +161,9 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
   cached_ = same_snapshot(in, prev_points_, prev_ids_, prev_version_);
   if (cached_) return with_distances(clusters_, pts, camera_w);
 
-  const bool have_prev = !last_.centres.empty() && !kept_.empty();
+  // The noise filter's verdicts: last frame's until it is updated below.
+  const std::vector<uint32_t>& kept = noise_.kept();
+  const bool have_prev = !last_.centres.empty() && !kept.empty();
   // Same structure: same points (same count and ids, or no ids either time), only refined positions.
   const bool same_structure = have_prev && pts.size() == prev_points_.size() &&
                               in.point_ids.size() == prev_ids_.size() &&
@@ -172,11 +173,11 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
   if (config_.warm_start && have_prev) {
     prev_slot.assign(pts.size(), -1);
     if (same_structure) {
-      for (size_t j = 0; j < kept_.size(); ++j) prev_slot[kept_[j]] = static_cast<int32_t>(j);
+      for (size_t j = 0; j < kept.size(); ++j) prev_slot[kept[j]] = static_cast<int32_t>(j);
     } else if (!in.point_ids.empty() && prev_ids_.size() == prev_points_.size()) {
       // prev_slot[new index] = slot among last frame's kept points, matched by id.
       std::vector<int32_t> prev_kept_slot(prev_ids_.size(), -1);
-      for (size_t j = 0; j < kept_.size(); ++j) prev_kept_slot[kept_[j]] = static_cast<int32_t>(j);
+      for (size_t j = 0; j < kept.size(); ++j) prev_kept_slot[kept[j]] = static_cast<int32_t>(j);
       const std::vector<int32_t> old_index = index_in_old(prev_ids_, in.point_ids);
       for (size_t b = 0; b < old_index.size(); ++b)
         if (old_index[b] >= 0) prev_slot[b] = prev_kept_slot[static_cast<size_t>(old_index[b])];
@@ -188,17 +189,17 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
   KMeansResult prev = std::move(last_);
   last_ = {};
   if (pts.empty()) {
-    kept_.clear();
+    noise_.reset();
     kept_points_.clear();
     return {};
   }
 
   // Noise filter (incremental when the snapshot has ids). A snapshot with the same structure
   // (positions refined only) keeps last frame's verdicts.
-  if (!(same_structure && config_.noise.enabled)) kept_ = noise_.update(pts, in.point_ids);
+  if (!(same_structure && config_.noise.enabled)) noise_.update(pts, in.point_ids);
   kept_points_.clear();
-  kept_points_.reserve(kept_.size());
-  for (uint32_t i : kept_) kept_points_.push_back(pts[i]);
+  kept_points_.reserve(kept.size());
+  for (uint32_t i : kept) kept_points_.push_back(pts[i]);
   if (kept_points_.empty()) return {};
 
   const bool warm_start = config_.warm_start && !prev.centres.empty();
@@ -233,7 +234,7 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
     warm.lower.assign(n, 0.0);
     if (!prev_slot.empty() && prev.upper.size() == prev_kept_points.size()) {
       for (size_t i = 0; i < n; ++i) {
-        const int32_t j = prev_slot[kept_[i]];
+        const int32_t j = prev_slot[kept[i]];
         if (j < 0) continue;
         const int a = remap[static_cast<size_t>(prev.assignment[static_cast<size_t>(j)])];
         if (a < 0) continue;
@@ -269,7 +270,7 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
   // Members per cluster (ascending input indices), then the clusters that pass clu_thresh.
   std::vector<std::vector<uint32_t>> members(last_.centres.size());
   for (size_t j = 0; j < members.size(); ++j) members[j].reserve(static_cast<size_t>(last_.counts[j]));
-  for (size_t i = 0; i < kept_.size(); ++i) members[static_cast<size_t>(last_.assignment[i])].push_back(kept_[i]);
+  for (size_t i = 0; i < kept.size(); ++i) members[static_cast<size_t>(last_.assignment[i])].push_back(kept[i]);
   for (size_t j = 0; j < members.size(); ++j) {
     if (static_cast<int>(members[j].size()) < config_.clu_thresh) continue;
     Obstacle o;

@@ -155,7 +155,7 @@ class KMeansDetector final : public ObstacleDetector {
   /// The last clustering (over the points kept by the noise filter), for tests and the UI.
   const KMeansResult& last_clustering() const { return last_; }
   /// Indices (into the last input) of the points that took part in the clustering.
-  const std::vector<uint32_t>& last_kept() const { return kept_; }
+  const std::vector<uint32_t>& last_kept() const { return noise_.kept(); }
   /// True when the last detect() reused the previous clustering (identical snapshot).
   bool last_was_cached() const { return cached_; }
 
@@ -164,7 +164,6 @@ class KMeansDetector final : public ObstacleDetector {
   std::mt19937 rng_;
   NoiseFilter noise_;
   KMeansResult last_;
-  std::vector<uint32_t> kept_;      // input indices of the clustered points (noise filter verdicts)
   std::vector<Vec3> kept_points_;   // their positions, as clustered
   std::vector<Obstacle> clusters_;  // geometry of the last clusters passing clu_thresh
   std::vector<Vec3> prev_points_;

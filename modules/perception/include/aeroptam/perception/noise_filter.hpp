@@ -58,12 +58,17 @@ class NoiseFilter {
   /// Forgets every point (the next update is a full pass).
   void reset();
 
+  /// The last update's result (what update() returned; empty after reset()).
+  const std::vector<uint32_t>& kept() const { return kept_; }
   /// The radius of the last update (map units; 0 before the first update).
   double radius() const { return r_; }
   /// True when the last update was applied incrementally (no full pass).
   bool last_was_incremental() const { return incremental_; }
 
  private:
+  // The full pass counts up to min_neighbours + kCountSlack neighbours.
+  static constexpr int kCountSlack = 4;
+
   bool incremental(std::span<const Vec3> points, std::span<const uint64_t> ids);
   void full(std::span<const Vec3> points, std::span<const uint64_t> ids);
   const Vec3& reference(uint32_t slot) const;
@@ -75,7 +80,6 @@ class NoiseFilter {
   PointKdTree tree_;                // reference positions of the points of the last full pass
   std::vector<Vec3> added_;         // reference positions of the points added since (slots after the tree's)
   std::vector<uint8_t> live_;       // per slot
-  static constexpr int kCountSlack = 4;
   std::vector<int> count_;          // per slot: other live points within r (a lower bound when !exact_)
   std::vector<uint8_t> exact_;      // per slot: count_ is exact (else it saturated in the full pass)
   std::vector<uint64_t> prev_ids_;  // last snapshot's ids, in its order
