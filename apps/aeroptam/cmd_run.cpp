@@ -220,6 +220,7 @@ int run(const RunArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
   std::vector<double> tracking_ms;
   long frames = 0, tracked = 0;
+  long backfilled = 0;  // frames of the initialisation posed once the map existed
   long init_frame = -1;
   std::string last_message;
   const auto total = (*opened).source->size_hint();
@@ -274,6 +275,13 @@ int run(const RunArgs& a) {
       }
       rep.frames.push_back(std::move(row));
     }
+    // Poses of the initialisation's earlier frames come first: no pose was written before.
+    for (const auto& [t_b, T_c_w_b] : r.backfilled) {
+      estimate.push_back({t_b, T_c_w_b.inverse()});
+      ++backfilled;
+      if (auto st = (*traj)->on_pose(t_b, T_c_w_b.inverse()); !st && error.empty()) error = st.error().message;
+    }
+    if (!error.empty()) break;
     if (r.T_c_w) estimate.push_back({frame.t_s, r.T_c_w->inverse()});
     ++frames;
     tracking_ms.push_back(ms);
@@ -333,6 +341,8 @@ int run(const RunArgs& a) {
       {"frames", frames},
       {"tracked_frames", tracked},
       {"tracked_fraction", frames > 0 ? static_cast<double>(tracked) / frames : 0.0},
+      {"backfilled_frames", backfilled},
+      {"posed_frames", tracked + backfilled},
       {"init_frame", init_frame},
       {"keyframes", snap->keyframes.size()},
       {"map_points", snap->points.size()},
@@ -360,6 +370,7 @@ int run(const RunArgs& a) {
                  {"frames", std::to_string(frames)},
                  {"tracked", fmt::format("{} ({:.1f}%)", tracked, frames > 0 ? 100.0 * tracked / frames : 0.0)},
                  {"initialised at frame", std::to_string(init_frame)},
+                 {"posed before initialisation", std::to_string(backfilled)},
                  {"keyframes", std::to_string(snap->keyframes.size())},
                  {"map points", std::to_string(snap->points.size())},
                  {"relocalisations", std::to_string((*sys)->relocalisations())},
@@ -389,8 +400,8 @@ int run(const RunArgs& a) {
   rep.distance_unit = "map units";
   if (auto st = report::write_report(out / "report.html", rep); !st && error.empty()) error = st.error().message;
   if (!a.quiet) {
-    std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {}  keyframes {}  points {}  relocalisations {}\n",
-                             frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame,
+    std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {} (+{} posed before it)  keyframes {}  points {}  relocalisations {}\n",
+                             frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame, backfilled,
                              snap->keyframes.size(), snap->points.size(), (*sys)->relocalisations())
               << fmt::format("obstacle warnings: {} (warnings.jsonl)\n", warnings_started)
               << fmt::format("tracking ms: median {:.2f}  p95 {:.2f}   wall {:.1f} s\n", eval::percentile(tracking_ms, 0.5),

@@ -312,5 +312,66 @@ TEST(SystemSimDim, InitialisesFromAStartInTheHover) {
   EXPECT_LT(r.first_tracked, 75);
   EXPECT_GE(static_cast<double>(r.poses.size()), 0.9 * (r.frames - r.first_tracked));
 }
+// The initialisation's earlier frames: the reference and every frame between it and the second
+// view get a pose once the map exists, in time order before the first tracked one, as accurate as
+// tracked poses; waiting for 5 degrees of parallax takes the second view later than the first
+// acceptable solution (which has 3 degrees here), with more parallax, and loses no pose.
+TEST(SystemSim, InitialisationPosesTheFramesBeforeTheMapExisted) {
+  const auto seq = simulated("survey", 120);
+  auto run_with = [&](double preferred_parallax_deg) {
+    auto cfg = deterministic_config();
+    cfg.tracker.initialiser.preferred_parallax_deg = preferred_parallax_deg;
+    return run_system(seq, cfg);
+  };
+  const auto waited = run_with(5.0);
+  const auto first = run_with(0.0);
+  for (const RunResult* r : {&waited, &first}) {
+    ASSERT_GE(r->first_tracked, 0);
+    const auto& init = r->results[static_cast<size_t>(r->first_tracked)];
+    ASSERT_TRUE(init.initialised_here);
+    // Every frame from the reference on has a pose (the reference was the first frame here).
+    ASSERT_EQ(static_cast<int>(init.backfilled.size()), r->first_tracked) << init.message;
+    for (size_t i = 0; i < init.backfilled.size(); ++i) {
+      EXPECT_EQ(init.backfilled[i].first, r->results[i].t);
+      EXPECT_FALSE(r->results[i].T_c_w.has_value());
+    }
+    for (size_t f = 0; f < r->results.size(); ++f) {
+      if (f != static_cast<size_t>(r->first_tracked)) {
+        EXPECT_TRUE(r->results[f].backfilled.empty()) << f;
+      }
+    }
+    // The backfilled poses against the truth, aligned together with the tracked ones.
+    std::vector<io::StampedPose> all;
+    for (const auto& [t, T_c_w] : init.backfilled) all.push_back({t, T_c_w.inverse()});
+    all.insert(all.end(), r->poses.begin(), r->poses.end());
+    auto err = eval::evaluate(all, ground_truth(seq), {});
+    ASSERT_TRUE(err.ok()) << err.error().message;
+    EXPECT_LT(err->ate.rmse, 0.015 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length;
+    for (size_t i = 0; i < init.backfilled.size(); ++i)
+      EXPECT_LT(err->ate_per_pose[i], 0.02 * err->gt_path_length) << "backfilled frame " << i;
+  }
+  EXPECT_GT(waited.first_tracked, first.first_tracked);
+  // "... median parallax X deg ...": more than the first acceptable solution had (the wait ends
+  // at 5 degrees, after defer_max_s or when 30 % of the trails are gone).
+  auto parallax = [](const RunResult& r) {
+    const std::string& msg = r.results[static_cast<size_t>(r.first_tracked)].message;
+    EXPECT_NE(msg.find("earlier frames posed"), std::string::npos) << msg;
+    const auto at = msg.find("median parallax ");
+    return at == std::string::npos ? 0.0 : std::stod(msg.substr(at + 16));
+  };
+  const double p_first = parallax(first);
+  EXPECT_GE(p_first, 3.0);
+  EXPECT_GT(parallax(waited), p_first + 0.5);
+}
+
+TEST(SystemSim, NoHistoryKeptMeansNoEarlierPoses) {
+  const auto seq = simulated("survey", 120);
+  auto cfg = deterministic_config();
+  cfg.tracker.initialiser.history_max_frames = 0;
+  const auto r = run_system(seq, cfg);
+  ASSERT_GE(r.first_tracked, 0);
+  // Only the reference (the first keyframe's own pose) is known without the trails' history.
+  EXPECT_EQ(r.results[static_cast<size_t>(r.first_tracked)].backfilled.size(), 1u);
+}
 }  // namespace
 }  // namespace aeroptam

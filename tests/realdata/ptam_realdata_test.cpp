@@ -14,6 +14,7 @@ struct Run {
   int frames = 0;
   std::string last_message;
   int relocalisations = 0;
+  int backfilled = 0;
 };
 
 Run run_sequence(const std::filesystem::path& dir) {
@@ -30,6 +31,9 @@ Run run_sequence(const std::filesystem::path& dir) {
     EXPECT_TRUE(f.ok());
     if (!f.ok() || !f->has_value()) break;
     const auto r = (*sys)->process((*f)->grey, (*f)->t_s);
+    // The initialisation's earlier frames are posed when the map exists (written before).
+    for (const auto& [t, T_c_w] : r.backfilled) out.poses.push_back({t, T_c_w.inverse()});
+    out.backfilled += static_cast<int>(r.backfilled.size());
     if (r.T_c_w) out.poses.push_back({(*f)->t_s, r.T_c_w->inverse()});
     if (!r.message.empty()) out.last_message = r.message;
     ++out.frames;
@@ -51,20 +55,28 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "tum_fr1_xyz_37");
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 37);
-  // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 34, 6.0 mm.
+  // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 37 (18
+  // of them posed after the initialisation waited for 3 degrees of parallax), ATE 5.0 mm.
   EXPECT_GE(run.poses.size(), 33u);
+  EXPECT_GE(run.backfilled, 10);
   const auto e = errors_against_gt(dir, run);
-  EXPECT_LT(e.ate.rmse, 0.010) << "ATE " << e.ate.rmse;
+  EXPECT_LT(e.ate.rmse, 0.0055) << "ATE " << e.ate.rmse;
+  // The rotation must be right too (ATE only sees positions): initialised from ~1 degree of
+  // parallax (frame 3), the map's depth distortion turned into 13 degrees of rotation error per
+  // second; measured now 0.54 degrees.
+  EXPECT_LT(e.rpe_rot_deg.rmse, 1.5) << "RPE rotation " << e.rpe_rot_deg.rmse << " deg over 1 s";
 }
 
 TEST(PtamRealData, TumFr2DeskTracksMostFrames) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "tum_fr2_desk_20");
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 20);
-  // PTAM's code: 13 of 20, 19.7 mm. Measured here: 15 of 20, ATE 8.9 mm (target 8 mm).
-  EXPECT_GE(run.poses.size(), 14u);
+  // PTAM's code: 13 of 20, 19.7 mm. Measured here: 20 of 20 (4 posed before initialisation),
+  // ATE 12.6 mm (target 8 mm; the first frame after initialisation is 46 mm off, the rest 6 mm).
+  EXPECT_GE(run.poses.size(), 18u);
   const auto e = errors_against_gt(dir, run);
   EXPECT_LT(e.ate.rmse, 0.015) << "ATE " << e.ate.rmse;
+  EXPECT_LT(e.rpe_rot_deg.rmse, 2.0) << "RPE rotation " << e.rpe_rot_deg.rmse << " deg over 1 s";
 }
 
 TEST(PtamRealData, EurocStaticCameraDoesNotInitialiseAndSaysSo) {
@@ -80,7 +92,7 @@ TEST(PtamRealData, CrazyflieOfficeTracksMostOfTheCarriedFlight) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "crazyflie_fpv_office_147");
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 147);
-  // PTAM's code: 78 of 147. Target >= 120; measured 137.
+  // PTAM's code: 78 of 147. Target >= 120; measured 146 (9 of them posed before initialisation).
   EXPECT_GE(run.poses.size(), 120u);
 }
 

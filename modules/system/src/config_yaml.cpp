@@ -95,6 +95,10 @@ void visit_fields(V& v, tracking::InitialiserConfig& c) {
   v("klt_levels", c.klt_levels);
   v("max_attempts_per_reference", c.max_attempts_per_reference);
   v("restart_surviving_fraction", c.restart_surviving_fraction);
+  v("preferred_parallax_deg", c.preferred_parallax_deg);
+  v("defer_min_surviving_fraction", c.defer_min_surviving_fraction);
+  v("defer_max_s", c.defer_max_s);
+  v("history_max_frames", c.history_max_frames);
   v.section("two_view", [&](auto& sub) { visit_fields(sub, c.two_view); });
 }
 template <class V>
@@ -142,6 +146,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("keyframe_low_overlap_ratio", c.keyframe_low_overlap_ratio);
   v("keyframe_min_inliers_dodgy", c.keyframe_min_inliers_dodgy);
   v("keyframe_measurement_max_error", c.keyframe_measurement_max_error);
+  v("initial_velocity_frames", c.initial_velocity_frames);
   v("seed", c.seed);
 }
 template <class V>

@@ -17,6 +17,11 @@ Status InitialiserConfig::validate() const {
   if (!(restart_surviving_fraction >= 0 && restart_surviving_fraction < 1))
     return make_error("", "initialiser.restart_surviving_fraction", "expected 0 <= value < 1");
   if (klt_window < 5 || klt_levels < 0) return make_error("", "initialiser.klt_window", "expected >= 5");
+  if (!(preferred_parallax_deg >= 0)) return make_error("", "initialiser.preferred_parallax_deg", "expected >= 0 (0 = off)");
+  if (!(defer_min_surviving_fraction >= 0 && defer_min_surviving_fraction <= 1))
+    return make_error("", "initialiser.defer_min_surviving_fraction", "expected a fraction in [0, 1]");
+  if (!(defer_max_s >= 0)) return make_error("", "initialiser.defer_max_s", "expected >= 0 seconds");
+  if (history_max_frames < 0) return make_error("", "initialiser.history_max_frames", "expected >= 0 (0 = keep none)");
   return two_view.validate();
 }
 
@@ -29,6 +34,8 @@ void Initialiser::reset() {
   previous_.release();
   origin_.clear();
   current_.clear();
+  trail_.clear();
+  history_ = {};
   attempts_ = 0;
   next_attempt_motion_px_ = 0;
 }
@@ -47,6 +54,11 @@ void Initialiser::start_reference(const std::shared_ptr<map::FrameFeatures>& fra
   previous_ = img;
   origin_ = corners;
   current_ = corners;
+  trail_.resize(corners.size());
+  for (size_t i = 0; i < trail_.size(); ++i) trail_[i] = static_cast<uint32_t>(i);
+  history_.t_reference = frame->t;
+  history_.reference_uv.reserve(corners.size());
+  for (const cv::Point2f& c : corners) history_.reference_uv.emplace_back(c.x, c.y);
   reference_corners_ = corners.size();
   next_attempt_motion_px_ = config_.min_median_motion_px;
 }
@@ -68,6 +80,7 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
   cv::calcOpticalFlowPyrLK(previous_, img, current_, next, ok_f, err, win, config_.klt_levels, term);
   cv::calcOpticalFlowPyrLK(img, previous_, next, back, ok_b, err, win, config_.klt_levels, term);
   std::vector<cv::Point2f> o2, c2;
+  std::vector<uint32_t> t2;
   const double fb2 = config_.max_fb_error_px * config_.max_fb_error_px;
   for (size_t i = 0; i < next.size(); ++i) {
     if (!ok_f[i] || !ok_b[i]) continue;
@@ -76,9 +89,11 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
     if (!camera_.in_image(Vec2(next[i].x, next[i].y), 4.0)) continue;
     o2.push_back(origin_[i]);
     c2.push_back(next[i]);
+    t2.push_back(trail_[i]);
   }
   origin_ = std::move(o2);
   current_ = std::move(c2);
+  trail_ = std::move(t2);
   previous_ = img;
   if (static_cast<int>(current_.size()) < config_.min_trails) {
     const size_t lost_with = current_.size();
@@ -94,6 +109,7 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
   }
   const double median_motion = upper_median(motion);
   if (median_motion < next_attempt_motion_px_) {
+    remember(*frame);
     status = fmt::format("initialising: waiting for parallax ({} trails, median motion {:.1f} px of {:.1f})",
                          current_.size(), median_motion, next_attempt_motion_px_);
     return std::nullopt;
@@ -108,12 +124,22 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
   const double focal = 0.5 * (camera_.fx() + camera_.fy());
   auto tv = initialise_two_view(b0, b1, focal, config_.two_view);
   if (!tv) {
+    remember(*frame);
     ++attempts_;
     next_attempt_motion_px_ = median_motion + config_.retry_motion_step_px;
     status = "initialising: two-view refused: " + tv.error().message;
     if (attempts_ >= config_.max_attempts_per_reference ||
         static_cast<double>(current_.size()) < config_.restart_surviving_fraction * static_cast<double>(reference_corners_))
       start_reference(frame);
+    return std::nullopt;
+  }
+  const double surviving = static_cast<double>(current_.size()) / static_cast<double>(std::max<size_t>(1, reference_corners_));
+  if (tv->median_parallax_deg < config_.preferred_parallax_deg && surviving >= config_.defer_min_surviving_fraction &&
+      frame->t - reference_->t < config_.defer_max_s) {
+    remember(*frame);
+    next_attempt_motion_px_ = median_motion + config_.retry_motion_step_px;
+    status = fmt::format("initialising: two-view {} possible with {:.2f} deg parallax, waiting for {:.1f} deg ({:.0f}% of the trails left)",
+                         to_string(tv->model), tv->median_parallax_deg, config_.preferred_parallax_deg, 100.0 * surviving);
     return std::nullopt;
   }
   map::InitialMapProposal p;
@@ -130,8 +156,21 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
   }
   status = fmt::format("initialising: two-view {} with {} points, median parallax {:.2f} deg",
                        to_string(tv->model), p.p_c0.size(), tv->median_parallax_deg);
+  proposed_history_ = std::move(history_);
   reset();
   return p;
+}
+
+void Initialiser::remember(const map::FrameFeatures& frame) {
+  if (config_.history_max_frames <= 0) return;
+  if (history_.frames.size() >= static_cast<size_t>(config_.history_max_frames))
+    history_.frames.erase(history_.frames.begin());
+  TrailFrame f;
+  f.t = frame.t;
+  f.trail = trail_;
+  f.uv.reserve(current_.size());
+  for (const cv::Point2f& c : current_) f.uv.emplace_back(c.x, c.y);
+  history_.frames.push_back(std::move(f));
 }
 
 }  // namespace aeroptam::tracking

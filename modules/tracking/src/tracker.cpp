@@ -38,6 +38,7 @@ Status TrackerConfig::validate() const {
   if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
   if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
   if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
+  if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = zero velocity)");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
   if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
   return {};
@@ -51,6 +52,11 @@ int rank(TrackingStatus s) {
     case TrackingStatus::kDodgy: return 1;
     default: return 0;
   }
+}
+
+// Image motion of a per-frame motion: translation relative to the scene depth plus rotation (rad).
+double motion_speed(const Vec6& v, const map::MapSnapshot& snap) {
+  return v.head<3>().norm() / std::max(1e-9, snap.keyframes.empty() ? 1.0 : snap.keyframes.back().depth_mean) + v.tail<3>().norm();
 }
 
 fast::CornerDetector make_detector(const Camera& camera, const TrackerConfig& config) {
@@ -145,8 +151,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
 
   predict_all(T_pred);
   // Coarse stage: few points on the coarse levels, large radius, when the motion is fast.
-  const double speed = velocity_.head<3>().norm() / std::max(1e-9, snap.keyframes.empty() ? 1.0 : snap.keyframes.back().depth_mean) +
-                       velocity_.tail<3>().norm();
+  const double speed = motion_speed(velocity_, snap);
   double fine_radius = config_.fine_radius_px;
   if (speed > config_.coarse_speed_threshold || after_recovery) {
     std::vector<size_t> coarse;
@@ -301,7 +306,11 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     }
     if (state == map::InitState::kNone || state == map::InitState::kFailed) {
       auto proposal = initialiser_.add_frame(frame, r.message);
-      if (proposal) inbox_.submit_initialisation(std::move(*proposal));
+      if (proposal) {
+        init_history_ = initialiser_.take_history();
+        init_summary_ = r.message.substr(r.message.find(':') + 2);  // "two-view ... deg"
+        inbox_.submit_initialisation(std::move(*proposal));
+      }
     }
     if (inbox_.init_state() == map::InitState::kDone) {
       const auto snap = map_.snapshot();
@@ -312,10 +321,30 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
       T_c_w_ = snap->keyframes.back().T_c_w;
       last_keyframe_frame_ = frame_index_;
       r.initialised_here = frame.get() == snap->keyframes.back().features.get();
+      const TrailHistory history = std::exchange(init_history_, {});
+      r.backfilled = backfill(*snap, history);
       if (r.initialised_here) {
+        // Optionally (initial_velocity_frames > 0) the motion model starts from the motion into
+        // the second view, per frame, over the last frames before it, as long as each was posed
+        // (the initialisation may end in the middle of a fast move).
+        const int wanted = config_.initial_velocity_frames;
+        std::vector<double> t_before;  // newest first
+        for (auto it = history.frames.rbegin(); it != history.frames.rend(); ++it) t_before.push_back(it->t);
+        t_before.push_back(history.t_reference);
+        int n = 0;
+        while (n < wanted && n < static_cast<int>(r.backfilled.size()) && n < static_cast<int>(t_before.size()) &&
+               r.backfilled[r.backfilled.size() - 1 - static_cast<size_t>(n)].first == t_before[static_cast<size_t>(n)])
+          ++n;
+        if (n > 0) {
+          const SE3& T_old = r.backfilled[r.backfilled.size() - static_cast<size_t>(n)].second;
+          const Vec6 v = (T_c_w_ * T_old.inverse()).log() / static_cast<double>(n);
+          velocity_ = config_.velocity_decay * v;
+          check_zero_motion_ = true;
+        }
         r.status = TrackingStatus::kGood;
         r.T_c_w = T_c_w_;
-        r.message = fmt::format("initialised: {} keyframes, {} points", snap->keyframes.size(), snap->points.size());
+        r.message = fmt::format("initialised: {} keyframes, {} points ({}; {} earlier frames posed)", snap->keyframes.size(),
+                                snap->points.size(), init_summary_, r.backfilled.size());
         return r;
       }
       // The map was built from an older frame (threaded mode): track this one normally below.
@@ -372,8 +401,18 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     motion[0] = 0;
     motion[1] = 0;
   }
-  const SE3 T_pred = SE3::exp(motion) * T_c_w_;
+  SE3 T_pred = SE3::exp(motion) * T_c_w_;
   Attempt a = track_from(*snap, *frame, T_pred, false);
+  if (std::exchange(check_zero_motion_, false)) {
+    // The first frame after initialisation with a motion model from the posed initialisation
+    // frames also tries a static camera (PTAM's zero-velocity start) and keeps the better.
+    Attempt b = track_from(*snap, *frame, T_c_w_, false);
+    if (rank(b.quality) > rank(a.quality) || (rank(b.quality) == rank(a.quality) && b.inliers > a.inliers)) {
+      a = std::move(b);
+      T_pred = T_c_w_;
+      velocity_ = Vec6::Zero();
+    }
+  }
   r.attempted = a.attempted;
   r.found = a.found;
   r.inliers = a.inliers;
@@ -414,6 +453,50 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     }
   }
   return r;
+}
+
+// Poses for the frames the initialiser followed before the map existed: the reference is the
+// first keyframe; every frame between it and the second view is posed by the robust pose update
+// from its trail positions, each trail standing for the map point triangulated from it (found by
+// the point's source pixel in the first keyframe), starting from the previous frame's pose.
+// Frames with fewer than min_inliers inliers get no pose (and later ones start from the last
+// pose found).
+std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& snap, const TrailHistory& h) const {
+  std::vector<std::pair<double, SE3>> out;
+  if (snap.keyframes.size() < 2 || h.reference_uv.empty()) return out;
+  const auto& kf0 = snap.keyframes.front();
+  if (!kf0.features || kf0.features->t != h.t_reference) return out;
+  out.emplace_back(h.t_reference, kf0.T_c_w);
+  // Trail index -> map point, through the point's source pixel (the trail's reference corner).
+  std::vector<const map::MapPoint*> point_of(h.reference_uv.size(), nullptr);
+  {
+    std::vector<std::pair<Vec2, const map::MapPoint*>> sources;
+    for (const map::MapPoint& p : snap.points)
+      if (p.source_kf == kf0.id && p.source_level == 0) sources.emplace_back(p.source_uv, &p);
+    auto less = [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); };
+    std::sort(sources.begin(), sources.end(), [&](const auto& a, const auto& b) { return less(a.first, b.first); });
+    for (size_t i = 0; i < h.reference_uv.size(); ++i) {
+      const Vec2& uv = h.reference_uv[i];
+      auto it = std::lower_bound(sources.begin(), sources.end(), uv,
+                                 [&](const auto& e, const Vec2& v) { return less(e.first, v); });
+      if (it != sources.end() && it->first == uv) point_of[i] = it->second;
+    }
+  }
+  SE3 T = kf0.T_c_w;
+  std::vector<PoseMeasurement> ms;
+  for (const TrailFrame& f : h.frames) {
+    ms.clear();
+    for (size_t j = 0; j < f.trail.size(); ++j) {
+      const map::MapPoint* p = f.trail[j] < point_of.size() ? point_of[f.trail[j]] : nullptr;
+      if (p) ms.push_back({p->p_w, f.uv[j], 1.0});
+    }
+    if (static_cast<int>(ms.size()) < config_.min_inliers) continue;
+    const PoseUpdateResult pr = update_pose(camera_, T, ms, config_.pose);
+    if (pr.inliers < config_.min_inliers) continue;
+    T = pr.T_c_w;
+    out.emplace_back(f.t, T);
+  }
+  return out;
 }
 
 }  // namespace aeroptam::tracking

@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aeroptam/core/camera.hpp"
@@ -40,7 +41,36 @@ struct InitialiserConfig {
   /// the focus of expansion will not gain any (0 = never).
   double restart_surviving_fraction = 0.5;
   TwoViewConfig two_view;
+  /// A two-view solution with less median parallax than this is not taken yet while the trails
+  /// last (at least defer_min_surviving_fraction of the reference's still followed) and the
+  /// reference is younger than defer_max_s seconds: the next attempt waits for retry_motion_step_px
+  /// more motion. A map triangulated from a tiny baseline is distorted in depth, and the tracker
+  /// and bundle adjustment keep that distortion as rotation drift (TUM fr1/xyz: initialised at
+  /// frame 3 with ~1 degree, the camera rotation is 15 degrees off after 1.2 s; at frame 18, under
+  /// 1 degree). The frames waited for are posed afterwards from their trails (Tracker), so waiting
+  /// costs no poses. 0 = take the first solution (the two-view min_parallax_deg still applies).
+  double preferred_parallax_deg = 3.0;
+  double defer_min_surviving_fraction = 0.7;
+  double defer_max_s = 1.0;
+  /// The trails seen in the frames between the reference and the second view are kept (at most
+  /// this many frames, the newest) so that those frames get a pose once the map exists (0 = none).
+  int history_max_frames = 300;
   Status validate() const;
+};
+
+/// Where the trails were in one frame between the reference and the second view.
+struct TrailFrame {
+  double t = 0;
+  std::vector<uint32_t> trail;  ///< trail index (its corner in the reference)
+  std::vector<Vec2> uv;         ///< level-0 pixel in this frame
+};
+
+/// The trails of a successful initialisation: the reference's corners (by trail index) and the
+/// frames between the reference and the second view, oldest first.
+struct TrailHistory {
+  double t_reference = 0;
+  std::vector<Vec2> reference_uv;
+  std::vector<TrailFrame> frames;
 };
 
 class Initialiser {
@@ -55,9 +85,13 @@ class Initialiser {
                                                    std::string& status);
   void reset();
   int trail_count() const { return static_cast<int>(current_.size()); }
+  /// The trail history of the last proposal add_frame() returned (empty before the first one);
+  /// taking it leaves it empty.
+  TrailHistory take_history() { return std::exchange(proposed_history_, {}); }
 
  private:
   void start_reference(const std::shared_ptr<map::FrameFeatures>& frame);
+  void remember(const map::FrameFeatures& frame);
 
   Camera camera_;
   InitialiserConfig config_;
@@ -66,6 +100,9 @@ class Initialiser {
   cv::Mat previous_;                  // level-0 image of the previous frame
   std::vector<cv::Point2f> origin_;   // trail start (reference frame)
   std::vector<cv::Point2f> current_;  // trail end (previous frame)
+  std::vector<uint32_t> trail_;       // trail index of each surviving trail
+  TrailHistory history_;              // of the current reference
+  TrailHistory proposed_history_;     // of the last proposal
   double next_attempt_motion_px_ = 0;
   int attempts_ = 0;
   size_t reference_corners_ = 0;  // trails started on the reference

@@ -13,6 +13,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aeroptam/core/camera.hpp"
@@ -93,6 +94,13 @@ struct TrackerConfig {
   double keyframe_measurement_max_error = 2.5;
   /// A DODGY frame with at least this many inliers may still become a keyframe.
   int keyframe_min_inliers_dodgy = 60;
+  /// 0 (default): after initialisation the motion model starts from zero velocity (PTAM). N > 0:
+  /// from the mean motion per frame over the last N posed initialisation frames before the second
+  /// view, the first frame also trying a static camera and keeping the better. Measured (README,
+  /// issue 4): N = 3 fixes TUM fr2's first frame after initialisation (12.6 -> 4.8 mm ATE) but
+  /// the office clip loses track more often over tracker seeds (fewest of 10 seeds 94 -> 46 frames)
+  /// and the simulated flights' summed median ATE rises 151 -> 161 %.
+  int initial_velocity_frames = 0;
   std::uint32_t seed = 1;
   Status validate() const;
 };
@@ -114,6 +122,10 @@ struct FrameResult {
   bool keyframe_proposed = false;
   bool relocalised = false;
   bool initialised_here = false;  ///< the map was created with this frame as the second keyframe
+  /// Set on the frame where the map became available: poses of the earlier frames of the
+  /// initialisation (its reference, then the frames between it and the second view), oldest
+  /// first, from their trails against the new map (see Tracker::backfill).
+  std::vector<std::pair<double, SE3>> backfilled;
   std::string message;            ///< what the tracker is waiting for, in words
 };
 
@@ -155,6 +167,7 @@ class Tracker {
   TrackingStatus assess(const Attempt& a, bool strict) const;
   bool want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
   void make_candidates(map::FrameFeatures& f);
+  std::vector<std::pair<double, SE3>> backfill(const map::MapSnapshot& snap, const TrailHistory& h) const;
 
   Camera camera_;
   TrackerConfig config_;
@@ -162,6 +175,9 @@ class Tracker {
   map::MapperInbox& inbox_;
   fast::CornerDetector detector_;
   Initialiser initialiser_;
+  TrailHistory init_history_;  // of the proposal the mapper is building
+  std::string init_summary_;   // its two-view model and parallax, in words
+  bool check_zero_motion_ = false;  // the next frame also tries a static camera (see track())
   std::mt19937 rng_;
 
   bool initialised_ = false;
