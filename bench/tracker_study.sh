@@ -17,7 +17,7 @@
 # the template's energy). Each with `tracker.seed` 1, 2, 3, `aeroptam run --deterministic`, then
 # `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
 #
-# Writes OUT_DIR/tracker_study.md (per sequence: median tracked frames and median ATE in % of the
+# Writes OUT_DIR/tracker_study.md (per sequence: median frames with a pose and median ATE in % of the
 # path with the range over the seeds; per configuration: the normal-light flights that meet the
 # issue's target, >= 98 % of the frames after initialisation tracked and ATE <= 0.5 % of the
 # path, in at least 2 of the 3 seeds) and the run folders runs/<sequence>/<config>_s<seed>/.
@@ -94,10 +94,11 @@ for line in open(manifest):
     name, c, seed, run = line.rstrip("\n").split("\t")
     if name not in order:
         order.append(name)
-    r = {"tracked": 0, "frames": 0, "init": -1, "ate_pct": None, "ate_m": None}
+    r = {"tracked": 0, "posed": 0, "frames": 0, "init": -1, "ate_pct": None, "ate_m": None}
     try:
         j = json.load(open(os.path.join(run, "run.json")))
-        r.update(tracked=j["tracked_frames"], frames=j["frames"], init=j.get("init_frame", -1))
+        r.update(tracked=j["tracked_frames"], posed=j.get("posed_frames", j["tracked_frames"]), frames=j["frames"],
+                 init=j.get("init_frame", -1))
     except (OSError, ValueError, KeyError):
         pass
     try:
@@ -115,7 +116,7 @@ def meets(r):
     return after > 0 and r["tracked"] >= 0.98 * after and r["ate_pct"] <= 0.5
 
 def cell(rs):
-    tracked = statistics.median(r["tracked"] for r in rs)
+    tracked = statistics.median(r["posed"] for r in rs)
     ates = [r["ate_pct"] for r in rs if r["ate_pct"] is not None]
     if not ates:
         return f"{tracked:.0f} / -"
@@ -126,7 +127,7 @@ for name in order:
     frames = runs[(name, configs[0])][0]["frames"]
     lines.append(f"| {name} | {frames} | " + " | ".join(cell(runs[(name, c)]) for c in configs) + " |")
 lines.append("")
-lines.append("Cells: median tracked frames / median ATE in % of the path (min-max over seeds 1-3); in the sum below a run without an ATE counts 100 %.")
+lines.append("Cells: median frames with a pose (tracked, or posed from the initialisation's trails) / median ATE in % of the path (min-max over seeds 1-3); in the sum below a run without an ATE counts 100 %.")
 lines.append("")
 lines.append("| configuration | normal-light flights meeting the target (>= 2 of 3 seeds) | sum of median ATE %, simulated flights |")
 lines.append("|---|---|---|")
