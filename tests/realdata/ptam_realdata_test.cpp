@@ -72,10 +72,13 @@ TEST(PtamRealData, TumFr2DeskTracksMostFrames) {
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 20);
   // PTAM's code: 13 of 20, 19.7 mm. Measured here: 20 of 20 (4 posed before initialisation),
-  // ATE 12.6 mm (target 8 mm; the first frame after initialisation is 46 mm off, the rest 6 mm).
+  // ATE 4.8 mm (target 8 mm). From a static-camera start alone the first frame after the
+  // initialisation (10 Hz, moving) is 46 mm off and the ATE 12.6 mm: that frame is not GOOD, so
+  // the motion measured on the initialisation's posed frames is tried too.
   EXPECT_GE(run.poses.size(), 18u);
   const auto e = errors_against_gt(dir, run);
-  EXPECT_LT(e.ate.rmse, 0.015) << "ATE " << e.ate.rmse;
+  EXPECT_LT(e.ate.rmse, 0.008) << "ATE " << e.ate.rmse;
+  EXPECT_LT(e.ate.max, 0.02) << "worst frame " << e.ate.max;
   EXPECT_LT(e.rpe_rot_deg.rmse, 2.0) << "RPE rotation " << e.rpe_rot_deg.rmse << " deg over 1 s";
 }
 

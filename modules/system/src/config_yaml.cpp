@@ -147,6 +147,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("keyframe_min_inliers_dodgy", c.keyframe_min_inliers_dodgy);
   v("keyframe_measurement_max_error", c.keyframe_measurement_max_error);
   v("initial_velocity_frames", c.initial_velocity_frames);
+  v("initial_velocity_first", c.initial_velocity_first);
   v("seed", c.seed);
 }
 template <class V>

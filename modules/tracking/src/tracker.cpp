@@ -38,7 +38,7 @@ Status TrackerConfig::validate() const {
   if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
   if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
   if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
-  if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = zero velocity)");
+  if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = PTAM's zero velocity only)");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
   if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
   return {};
@@ -324,9 +324,9 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
       const TrailHistory history = std::exchange(init_history_, {});
       r.backfilled = backfill(*snap, history);
       if (r.initialised_here) {
-        // Optionally (initial_velocity_frames > 0) the motion model starts from the motion into
-        // the second view, per frame, over the last frames before it, as long as each was posed
-        // (the initialisation may end in the middle of a fast move).
+        // The motion into the second view, per frame, over the last initial_velocity_frames
+        // frames before it, as long as each was posed (the initialisation may end in the middle
+        // of a fast move): the first frame's other prediction (see the tracking stage).
         const int wanted = config_.initial_velocity_frames;
         std::vector<double> t_before;  // newest first
         for (auto it = history.frames.rbegin(); it != history.frames.rend(); ++it) t_before.push_back(it->t);
@@ -338,8 +338,8 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
         if (n > 0) {
           const SE3& T_old = r.backfilled[r.backfilled.size() - static_cast<size_t>(n)].second;
           const Vec6 v = (T_c_w_ * T_old.inverse()).log() / static_cast<double>(n);
-          velocity_ = config_.velocity_decay * v;
-          check_zero_motion_ = true;
+          init_motion_ = config_.velocity_decay * v;
+          if (config_.initial_velocity_first) velocity_ = *init_motion_;
         }
         r.status = TrackingStatus::kGood;
         r.T_c_w = T_c_w_;
@@ -403,14 +403,21 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   }
   SE3 T_pred = SE3::exp(motion) * T_c_w_;
   Attempt a = track_from(*snap, *frame, T_pred, false);
-  if (std::exchange(check_zero_motion_, false)) {
-    // The first frame after initialisation with a motion model from the posed initialisation
-    // frames also tries a static camera (PTAM's zero-velocity start) and keeps the better.
-    Attempt b = track_from(*snap, *frame, T_c_w_, false);
-    if (rank(b.quality) > rank(a.quality) || (rank(b.quality) == rank(a.quality) && b.inliers > a.inliers)) {
-      a = std::move(b);
-      T_pred = T_c_w_;
-      velocity_ = Vec6::Zero();
+  if (init_motion_) {
+    // The first frame after initialisation has two predictions: PTAM's static camera and the
+    // motion measured on the posed initialisation frames. The first one tried is the motion model
+    // (zero unless initial_velocity_first); the other is tried when that does not track GOOD (or
+    // always, with initial_velocity_first) and the better attempt is kept.
+    const Vec6 other = config_.initial_velocity_first ? Vec6::Zero() : *init_motion_;
+    init_motion_.reset();
+    if (config_.initial_velocity_first || a.quality != TrackingStatus::kGood) {
+      const SE3 T_other = SE3::exp(other) * T_c_w_;
+      Attempt b = track_from(*snap, *frame, T_other, false);
+      if (rank(b.quality) > rank(a.quality) || (rank(b.quality) == rank(a.quality) && b.inliers > a.inliers)) {
+        a = std::move(b);
+        T_pred = T_other;
+        velocity_ = other;
+      }
     }
   }
   r.attempted = a.attempted;

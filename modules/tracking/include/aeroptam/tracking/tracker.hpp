@@ -94,13 +94,14 @@ struct TrackerConfig {
   double keyframe_measurement_max_error = 2.5;
   /// A DODGY frame with at least this many inliers may still become a keyframe.
   int keyframe_min_inliers_dodgy = 60;
-  /// 0 (default): after initialisation the motion model starts from zero velocity (PTAM). N > 0:
-  /// from the mean motion per frame over the last N posed initialisation frames before the second
-  /// view, the first frame also trying a static camera and keeping the better. Measured (README,
-  /// issue 4): N = 3 fixes TUM fr2's first frame after initialisation (12.6 -> 4.8 mm ATE) but
-  /// the office clip loses track more often over tracker seeds (fewest of 10 seeds 94 -> 46 frames)
-  /// and the simulated flights' summed median ATE rises 151 -> 161 %.
-  int initial_velocity_frames = 0;
+  /// The first frame after initialisation is predicted both from a static camera (PTAM) and
+  /// from the mean motion per frame over the last initial_velocity_frames posed initialisation
+  /// frames before the second view (0 = static only). Default: static first, the motion only when
+  /// the static prediction does not track GOOD (TUM fr2: 12.6 -> 4.8 mm; the office clip, GOOD
+  /// from the static start, unchanged). initial_velocity_first: the motion first and both always
+  /// tried (measured: it costs the office clip, README).
+  int initial_velocity_frames = 3;
+  bool initial_velocity_first = false;
   std::uint32_t seed = 1;
   Status validate() const;
 };
@@ -177,7 +178,7 @@ class Tracker {
   Initialiser initialiser_;
   TrailHistory init_history_;  // of the proposal the mapper is building
   std::string init_summary_;   // its two-view model and parallax, in words
-  bool check_zero_motion_ = false;  // the next frame also tries a static camera (see track())
+  std::optional<Vec6> init_motion_;  // the first frame's other prediction (see track())
   std::mt19937 rng_;
 
   bool initialised_ = false;
