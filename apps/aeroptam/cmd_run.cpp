@@ -276,12 +276,19 @@ int run(const RunArgs& a) {
       rep.frames.push_back(std::move(row));
     }
     // Poses of the initialisation's earlier frames come first: no pose was written before.
+    std::string traj_error;
     for (const auto& [t_b, T_c_w_b] : r.backfilled) {
       estimate.push_back({t_b, T_c_w_b.inverse()});
       ++backfilled;
-      if (auto st = (*traj)->on_pose(t_b, T_c_w_b.inverse()); !st && error.empty()) error = st.error().message;
+      if (auto st = (*traj)->on_pose(t_b, T_c_w_b.inverse()); !st) {
+        traj_error = st.error().message;
+        break;
+      }
     }
-    if (!error.empty()) break;
+    if (!traj_error.empty()) {
+      error = traj_error;
+      break;
+    }
     if (r.T_c_w) estimate.push_back({frame.t_s, r.T_c_w->inverse()});
     ++frames;
     tracking_ms.push_back(ms);

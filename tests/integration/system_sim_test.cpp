@@ -186,7 +186,28 @@ TEST(SystemSim, ThreadedMappingTracksTheSameFlight) {
   system::SystemConfig cfg;
   cfg.deterministic = false;
   cfg.pace_to_mapper = true;
-  expect_tracked_accurately(run_system(seq, cfg), seq, 0.9, 0.04);
+  const auto r = run_system(seq, cfg);
+  expect_tracked_accurately(r, seq, 0.9, 0.04);
+  // The initialisation's frames are posed once, on the frame where the tracker first sees the
+  // map: older frames in time order (the second view's own pose included, as the map was built
+  // from an older frame than the one that sees it), none of them tracked.
+  int with_backfill = 0;
+  for (size_t f = 0; f < r.results.size(); ++f) {
+    const auto& b = r.results[f].backfilled;
+    if (b.empty()) continue;
+    ++with_backfill;
+    EXPECT_GE(b.size(), 20u);
+    for (size_t i = 0; i < b.size(); ++i) {
+      EXPECT_LT(b[i].first, r.results[f].t);
+      if (i > 0) {
+        EXPECT_GT(b[i].first, b[i - 1].first);
+      }
+    }
+    for (size_t g = 0; g < f; ++g) {
+      EXPECT_FALSE(r.results[g].T_c_w.has_value()) << g;
+    }
+  }
+  EXPECT_EQ(with_backfill, 1);
 }
 
 TEST(SystemSim, ThreadedFreeRunningKeepsAConsistentMap) {

@@ -55,15 +55,16 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "tum_fr1_xyz_37");
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 37);
-  // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 37 (18
-  // of them posed after the initialisation waited for 3 degrees of parallax), ATE 5.0 mm.
+  // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 37 (15
+  // of them posed after the initialisation waited for parallax: 2.7 degrees at frame 15, when 30 %
+  // of the trails were gone), ATE 5.3 mm.
   EXPECT_GE(run.poses.size(), 33u);
   EXPECT_GE(run.backfilled, 10);
   const auto e = errors_against_gt(dir, run);
   EXPECT_LT(e.ate.rmse, 0.0055) << "ATE " << e.ate.rmse;
   // The rotation must be right too (ATE only sees positions): initialised from ~1 degree of
   // parallax (frame 3), the map's depth distortion turned into 13 degrees of rotation error per
-  // second; measured now 0.54 degrees.
+  // second; measured now 0.49 degrees.
   EXPECT_LT(e.rpe_rot_deg.rmse, 1.5) << "RPE rotation " << e.rpe_rot_deg.rmse << " deg over 1 s";
 }
 

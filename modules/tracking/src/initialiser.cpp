@@ -37,6 +37,7 @@ void Initialiser::reset() {
   trail_.clear();
   history_ = {};
   attempts_ = 0;
+  deferred_ = false;
   next_attempt_motion_px_ = 0;
 }
 
@@ -108,7 +109,11 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
     motion.push_back(std::sqrt(d.dot(d)));
   }
   const double median_motion = upper_median(motion);
-  if (median_motion < next_attempt_motion_px_) {
+  const double surviving = static_cast<double>(current_.size()) / static_cast<double>(std::max<size_t>(1, reference_corners_));
+  const bool may_defer = surviving >= config_.defer_min_surviving_fraction && frame->t - reference_->t < config_.defer_max_s;
+  // A solution deferred before is tried again at once when waiting is over (the trails are
+  // going, or the reference is too old), not only after more motion.
+  if (median_motion < next_attempt_motion_px_ && !(deferred_ && !may_defer)) {
     remember(*frame);
     status = fmt::format("initialising: waiting for parallax ({} trails, median motion {:.1f} px of {:.1f})",
                          current_.size(), median_motion, next_attempt_motion_px_);
@@ -133,10 +138,9 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
       start_reference(frame);
     return std::nullopt;
   }
-  const double surviving = static_cast<double>(current_.size()) / static_cast<double>(std::max<size_t>(1, reference_corners_));
-  if (tv->median_parallax_deg < config_.preferred_parallax_deg && surviving >= config_.defer_min_surviving_fraction &&
-      frame->t - reference_->t < config_.defer_max_s) {
+  if (tv->median_parallax_deg < config_.preferred_parallax_deg && may_defer) {
     remember(*frame);
+    deferred_ = true;
     next_attempt_motion_px_ = median_motion + config_.retry_motion_step_px;
     status = fmt::format("initialising: two-view {} possible with {:.2f} deg parallax, waiting for {:.1f} deg ({:.0f}% of the trails left)",
                          to_string(tv->model), tv->median_parallax_deg, config_.preferred_parallax_deg, 100.0 * surviving);
@@ -162,9 +166,14 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
 }
 
 void Initialiser::remember(const map::FrameFeatures& frame) {
-  if (config_.history_max_frames <= 0) return;
-  if (history_.frames.size() >= static_cast<size_t>(config_.history_max_frames))
+  if (config_.history_max_frames <= 0) {
+    ++history_.dropped;
+    return;
+  }
+  if (history_.frames.size() >= static_cast<size_t>(config_.history_max_frames)) {
     history_.frames.erase(history_.frames.begin());
+    ++history_.dropped;
+  }
   TrailFrame f;
   f.t = frame.t;
   f.trail = trail_;

@@ -85,6 +85,9 @@ void Tracker::reset() {
   bad_frames_ = 0;
   velocity_ = Vec6::Zero();
   initialiser_.reset();
+  init_history_ = {};
+  init_summary_.clear();
+  init_motion_.reset();
 }
 
 std::shared_ptr<map::FrameFeatures> Tracker::prepare(const cv::Mat& grey, double t) {
@@ -323,6 +326,12 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
       r.initialised_here = frame.get() == snap->keyframes.back().features.get();
       const TrailHistory history = std::exchange(init_history_, {});
       r.backfilled = backfill(*snap, history);
+      if (!r.initialised_here && snap->keyframes.size() >= 2 && snap->keyframes[1].features) {
+        // Threaded: the map was built from an older frame; the second view's pose is known too.
+        const auto& kf1 = snap->keyframes[1];
+        if (r.backfilled.empty() || kf1.features->t > r.backfilled.back().first)
+          r.backfilled.emplace_back(kf1.features->t, kf1.T_c_w);
+      }
       if (r.initialised_here) {
         // The motion into the second view, per frame, over the last initial_velocity_frames
         // frames before it, as long as each was posed (the initialisation may end in the middle
@@ -330,7 +339,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
         const int wanted = config_.initial_velocity_frames;
         std::vector<double> t_before;  // newest first
         for (auto it = history.frames.rbegin(); it != history.frames.rend(); ++it) t_before.push_back(it->t);
-        t_before.push_back(history.t_reference);
+        if (history.dropped == 0) t_before.push_back(history.t_reference);  // adjacent to the oldest kept
         int n = 0;
         while (n < wanted && n < static_cast<int>(r.backfilled.size()) && n < static_cast<int>(t_before.size()) &&
                r.backfilled[r.backfilled.size() - 1 - static_cast<size_t>(n)].first == t_before[static_cast<size_t>(n)])
@@ -412,11 +421,14 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     init_motion_.reset();
     if (config_.initial_velocity_first || a.quality != TrackingStatus::kGood) {
       const SE3 T_other = SE3::exp(other) * T_c_w_;
+      // The coarse stage follows the speed of the prediction being tried.
+      const Vec6 tried = std::exchange(velocity_, other);
       Attempt b = track_from(*snap, *frame, T_other, false);
       if (rank(b.quality) > rank(a.quality) || (rank(b.quality) == rank(a.quality) && b.inliers > a.inliers)) {
         a = std::move(b);
         T_pred = T_other;
-        velocity_ = other;
+      } else {
+        velocity_ = tried;
       }
     }
   }

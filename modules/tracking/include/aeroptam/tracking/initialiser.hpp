@@ -71,6 +71,7 @@ struct TrailHistory {
   double t_reference = 0;
   std::vector<Vec2> reference_uv;
   std::vector<TrailFrame> frames;
+  int dropped = 0;  ///< frames seen after the reference but not kept (history_max_frames)
 };
 
 class Initialiser {
@@ -105,6 +106,7 @@ class Initialiser {
   TrailHistory proposed_history_;     // of the last proposal
   double next_attempt_motion_px_ = 0;
   int attempts_ = 0;
+  bool deferred_ = false;  // a solution was put off for more parallax
   size_t reference_corners_ = 0;  // trails started on the reference
 };
 

@@ -125,7 +125,8 @@ struct FrameResult {
   bool initialised_here = false;  ///< the map was created with this frame as the second keyframe
   /// Set on the frame where the map became available: poses of the earlier frames of the
   /// initialisation (its reference, then the frames between it and the second view), oldest
-  /// first, from their trails against the new map (see Tracker::backfill).
+  /// first, from their trails against the new map (see Tracker::backfill); in threaded mode,
+  /// where the map appears some frames after the second view, the second view's own pose too.
   std::vector<std::pair<double, SE3>> backfilled;
   std::string message;            ///< what the tracker is waiting for, in words
 };
