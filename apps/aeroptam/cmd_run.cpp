@@ -275,30 +275,28 @@ int run(const RunArgs& a) {
       }
       rep.frames.push_back(std::move(row));
     }
-    // Poses of the initialisation's earlier frames come first: no pose was written before.
-    std::string traj_error;
+    // One pose out: into the estimate (the report's alignment) and trajectory.txt. The poses of
+    // the initialisation's earlier frames come first: no pose was written before them.
+    Status pose_written;
+    auto write_pose = [&](double t, const SE3& T_c_w) {
+      estimate.push_back({t, T_c_w.inverse()});
+      pose_written = (*traj)->on_pose(t, T_c_w.inverse());
+      return pose_written.ok();
+    };
     for (const auto& [t_b, T_c_w_b] : r.backfilled) {
-      estimate.push_back({t_b, T_c_w_b.inverse()});
       ++backfilled;
-      if (auto st = (*traj)->on_pose(t_b, T_c_w_b.inverse()); !st) {
-        traj_error = st.error().message;
-        break;
-      }
+      if (!write_pose(t_b, T_c_w_b)) break;
     }
-    if (!traj_error.empty()) {
-      error = traj_error;
-      break;
-    }
-    if (r.T_c_w) estimate.push_back({frame.t_s, r.T_c_w->inverse()});
     ++frames;
     tracking_ms.push_back(ms);
-    if (r.T_c_w) {
+    if (pose_written && r.T_c_w) {
       ++tracked;
       if (init_frame < 0) init_frame = static_cast<long>(frame.index);
-      if (auto st = (*traj)->on_pose(frame.t_s, r.T_c_w->inverse()); !st) {
-        error = st.error().message;
-        break;
-      }
+      write_pose(frame.t_s, *r.T_c_w);
+    }
+    if (!pose_written) {
+      error = pose_written.error().message;
+      break;
     }
     if (!r.message.empty()) last_message = r.message;
     if (const auto& pf = (*sys)->last_perception()) {

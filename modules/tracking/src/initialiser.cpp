@@ -113,7 +113,8 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
   const bool may_defer = surviving >= config_.defer_min_surviving_fraction && frame->t - reference_->t < config_.defer_max_s;
   // A solution deferred before is tried again at once when waiting is over (the trails are
   // going, or the reference is too old), not only after more motion.
-  if (median_motion < next_attempt_motion_px_ && !(deferred_ && !may_defer)) {
+  const bool waiting_over = deferred_ && !may_defer;
+  if (median_motion < next_attempt_motion_px_ && !waiting_over) {
     remember(*frame);
     status = fmt::format("initialising: waiting for parallax ({} trails, median motion {:.1f} px of {:.1f})",
                          current_.size(), median_motion, next_attempt_motion_px_);
@@ -158,8 +159,9 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
     p.uv1.emplace_back(current_[i].x, current_[i].y);
     p.p_c0.push_back(tv->points_0[i]);
   }
-  status = fmt::format("initialising: two-view {} with {} points, median parallax {:.2f} deg",
-                       to_string(tv->model), p.p_c0.size(), tv->median_parallax_deg);
+  history_.summary = fmt::format("two-view {} with {} points, median parallax {:.2f} deg", to_string(tv->model),
+                                 p.p_c0.size(), tv->median_parallax_deg);
+  status = "initialising: " + history_.summary;
   proposed_history_ = std::move(history_);
   reset();
   return p;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <utility>
 #include <fmt/format.h>
 
@@ -54,9 +55,19 @@ int rank(TrackingStatus s) {
   }
 }
 
-// Image motion of a per-frame motion: translation relative to the scene depth plus rotation (rad).
-double motion_speed(const Vec6& v, const map::MapSnapshot& snap) {
-  return v.head<3>().norm() / std::max(1e-9, snap.keyframes.empty() ? 1.0 : snap.keyframes.back().depth_mean) + v.tail<3>().norm();
+// Mean motion per frame into the second view (pose T_second) over the last (up to) max_frames
+// frames before it: only a run of consecutive posed frames that ends right before the second view
+// counts (`posed`: the back-filled poses, a subsequence of the reference and the history frames).
+std::optional<Vec6> motion_into_second_view(const TrailHistory& h, const std::vector<std::pair<double, SE3>>& posed,
+                                            const SE3& T_second, int max_frames) {
+  std::vector<double> before;  // the frames before the second view, oldest first
+  if (h.dropped == 0) before.push_back(h.t_reference);  // the reference is the frame before the oldest kept
+  for (const TrailFrame& f : h.frames) before.push_back(f.t);
+  const size_t limit = std::min({static_cast<size_t>(std::max(0, max_frames)), posed.size(), before.size()});
+  size_t n = 0;
+  while (n < limit && posed[posed.size() - 1 - n].first == before[before.size() - 1 - n]) ++n;
+  if (n == 0) return std::nullopt;
+  return Vec6((T_second * posed[posed.size() - n].second.inverse()).log() / static_cast<double>(n));
 }
 
 fast::CornerDetector make_detector(const Camera& camera, const TrackerConfig& config) {
@@ -86,7 +97,6 @@ void Tracker::reset() {
   velocity_ = Vec6::Zero();
   initialiser_.reset();
   init_history_ = {};
-  init_summary_.clear();
   init_motion_.reset();
 }
 
@@ -154,7 +164,8 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
 
   predict_all(T_pred);
   // Coarse stage: few points on the coarse levels, large radius, when the motion is fast.
-  const double speed = motion_speed(velocity_, snap);
+  const double speed = velocity_.head<3>().norm() / std::max(1e-9, snap.keyframes.empty() ? 1.0 : snap.keyframes.back().depth_mean) +
+                       velocity_.tail<3>().norm();
   double fine_radius = config_.fine_radius_px;
   if (speed > config_.coarse_speed_threshold || after_recovery) {
     std::vector<size_t> coarse;
@@ -311,7 +322,6 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
       auto proposal = initialiser_.add_frame(frame, r.message);
       if (proposal) {
         init_history_ = initialiser_.take_history();
-        init_summary_ = r.message.substr(r.message.find(':') + 2);  // "two-view ... deg"
         inbox_.submit_initialisation(std::move(*proposal));
       }
     }
@@ -325,35 +335,18 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
       last_keyframe_frame_ = frame_index_;
       r.initialised_here = frame.get() == snap->keyframes.back().features.get();
       const TrailHistory history = std::exchange(init_history_, {});
-      r.backfilled = backfill(*snap, history);
-      if (!r.initialised_here && snap->keyframes.size() >= 2 && snap->keyframes[1].features) {
-        // Threaded: the map was built from an older frame; the second view's pose is known too.
-        const auto& kf1 = snap->keyframes[1];
-        if (r.backfilled.empty() || kf1.features->t > r.backfilled.back().first)
-          r.backfilled.emplace_back(kf1.features->t, kf1.T_c_w);
-      }
+      r.backfilled = backfill(*snap, history, !r.initialised_here);
       if (r.initialised_here) {
-        // The motion into the second view, per frame, over the last initial_velocity_frames
-        // frames before it, as long as each was posed (the initialisation may end in the middle
-        // of a fast move): the first frame's other prediction (see the tracking stage).
-        const int wanted = config_.initial_velocity_frames;
-        std::vector<double> t_before;  // newest first
-        for (auto it = history.frames.rbegin(); it != history.frames.rend(); ++it) t_before.push_back(it->t);
-        if (history.dropped == 0) t_before.push_back(history.t_reference);  // adjacent to the oldest kept
-        int n = 0;
-        while (n < wanted && n < static_cast<int>(r.backfilled.size()) && n < static_cast<int>(t_before.size()) &&
-               r.backfilled[r.backfilled.size() - 1 - static_cast<size_t>(n)].first == t_before[static_cast<size_t>(n)])
-          ++n;
-        if (n > 0) {
-          const SE3& T_old = r.backfilled[r.backfilled.size() - static_cast<size_t>(n)].second;
-          const Vec6 v = (T_c_w_ * T_old.inverse()).log() / static_cast<double>(n);
-          init_motion_ = config_.velocity_decay * v;
+        // The first frame's other prediction (see the tracking stage): the initialisation may
+        // end in the middle of a fast move.
+        if (auto v = motion_into_second_view(history, r.backfilled, T_c_w_, config_.initial_velocity_frames)) {
+          init_motion_ = config_.velocity_decay * *v;
           if (config_.initial_velocity_first) velocity_ = *init_motion_;
         }
         r.status = TrackingStatus::kGood;
         r.T_c_w = T_c_w_;
         r.message = fmt::format("initialised: {} keyframes, {} points ({}; {} earlier frames posed)", snap->keyframes.size(),
-                                snap->points.size(), init_summary_, r.backfilled.size());
+                                snap->points.size(), history.summary, r.backfilled.size());
         return r;
       }
       // The map was built from an older frame (threaded mode): track this one normally below.
@@ -480,26 +473,21 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
 // the point's source pixel in the first keyframe), starting from the previous frame's pose.
 // Frames with fewer than min_inliers inliers get no pose (and later ones start from the last
 // pose found).
-std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& snap, const TrailHistory& h) const {
+std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& snap, const TrailHistory& h,
+                                                      bool with_second_view) const {
   std::vector<std::pair<double, SE3>> out;
   if (snap.keyframes.size() < 2 || h.reference_uv.empty()) return out;
   const auto& kf0 = snap.keyframes.front();
   if (!kf0.features || kf0.features->t != h.t_reference) return out;
   out.emplace_back(h.t_reference, kf0.T_c_w);
   // Trail index -> map point, through the point's source pixel (the trail's reference corner).
+  std::map<std::pair<double, double>, const map::MapPoint*> by_source;
+  for (const map::MapPoint& p : snap.points)
+    if (p.source_kf == kf0.id && p.source_level == 0) by_source.emplace(std::pair{p.source_uv.x(), p.source_uv.y()}, &p);
   std::vector<const map::MapPoint*> point_of(h.reference_uv.size(), nullptr);
-  {
-    std::vector<std::pair<Vec2, const map::MapPoint*>> sources;
-    for (const map::MapPoint& p : snap.points)
-      if (p.source_kf == kf0.id && p.source_level == 0) sources.emplace_back(p.source_uv, &p);
-    auto less = [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); };
-    std::sort(sources.begin(), sources.end(), [&](const auto& a, const auto& b) { return less(a.first, b.first); });
-    for (size_t i = 0; i < h.reference_uv.size(); ++i) {
-      const Vec2& uv = h.reference_uv[i];
-      auto it = std::lower_bound(sources.begin(), sources.end(), uv,
-                                 [&](const auto& e, const Vec2& v) { return less(e.first, v); });
-      if (it != sources.end() && it->first == uv) point_of[i] = it->second;
-    }
+  for (size_t i = 0; i < h.reference_uv.size(); ++i) {
+    const auto it = by_source.find({h.reference_uv[i].x(), h.reference_uv[i].y()});
+    if (it != by_source.end()) point_of[i] = it->second;
   }
   SE3 T = kf0.T_c_w;
   std::vector<PoseMeasurement> ms;
@@ -515,6 +503,10 @@ std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& sn
     T = pr.T_c_w;
     out.emplace_back(f.t, T);
   }
+  // Threaded mode: the map was built from an older frame than the one that sees it, so the second
+  // view's own pose is an output here too.
+  const auto& kf1 = snap.keyframes[1];
+  if (with_second_view && kf1.features && kf1.features->t > out.back().first) out.emplace_back(kf1.features->t, kf1.T_c_w);
   return out;
 }
 

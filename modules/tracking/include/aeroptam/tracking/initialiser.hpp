@@ -72,6 +72,7 @@ struct TrailHistory {
   std::vector<Vec2> reference_uv;
   std::vector<TrailFrame> frames;
   int dropped = 0;  ///< frames seen after the reference but not kept (history_max_frames)
+  std::string summary;  ///< the two-view solution taken, in words ("two-view essential with ...")
 };
 
 class Initialiser {

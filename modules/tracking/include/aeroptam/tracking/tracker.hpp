@@ -169,7 +169,8 @@ class Tracker {
   TrackingStatus assess(const Attempt& a, bool strict) const;
   bool want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
   void make_candidates(map::FrameFeatures& f);
-  std::vector<std::pair<double, SE3>> backfill(const map::MapSnapshot& snap, const TrailHistory& h) const;
+  std::vector<std::pair<double, SE3>> backfill(const map::MapSnapshot& snap, const TrailHistory& h,
+                                               bool with_second_view) const;
 
   Camera camera_;
   TrackerConfig config_;
@@ -178,7 +179,6 @@ class Tracker {
   fast::CornerDetector detector_;
   Initialiser initialiser_;
   TrailHistory init_history_;  // of the proposal the mapper is building
-  std::string init_summary_;   // its two-view model and parallax, in words
   std::optional<Vec6> init_motion_;  // the first frame's other prediction (see track())
   std::mt19937 rng_;
 
