@@ -73,7 +73,7 @@ TEST(PtamRealData, TumFr2DeskTracksMostFrames) {
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 20);
   // PTAM's code: 13 of 20, 19.7 mm. Measured here: 20 of 20 (4 posed before initialisation),
-  // ATE 4.8 mm (target 8 mm). From a static-camera start alone the first frame after the
+  // ATE 4.7 mm (target 8 mm). From a static-camera start alone the first frame after the
   // initialisation (10 Hz, moving) is 46 mm off and the ATE 12.6 mm: that frame is not GOOD, so
   // the motion measured on the initialisation's posed frames is tried too.
   EXPECT_GE(run.poses.size(), 18u);

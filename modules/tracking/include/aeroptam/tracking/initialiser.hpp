@@ -44,10 +44,10 @@ struct InitialiserConfig {
   /// A two-view solution with less median parallax than this is not taken yet while the trails
   /// last (at least defer_min_surviving_fraction of the reference's still followed) and the
   /// reference is younger than defer_max_s seconds: the next attempt waits for retry_motion_step_px
-  /// more motion. A map triangulated from a tiny baseline is distorted in depth, and the tracker
+  /// more motion, or comes at once when waiting is over. A map triangulated from a tiny baseline is distorted in depth, and the tracker
   /// and bundle adjustment keep that distortion as rotation drift (TUM fr1/xyz: initialised at
-  /// frame 3 with ~1 degree, the camera rotation is 15 degrees off after 1.2 s; at frame 18, under
-  /// 1 degree). The frames waited for are posed afterwards from their trails (Tracker), so waiting
+  /// frame 3 with ~1 degree, the camera rotation is 15 degrees off after 1.2 s; at frame 15 with
+  /// 2.7 degrees, 0.5 degrees per second). The frames waited for are posed afterwards from their trails (Tracker), so waiting
   /// costs no poses. 0 = take the first solution (the two-view min_parallax_deg still applies).
   double preferred_parallax_deg = 3.0;
   double defer_min_surviving_fraction = 0.7;

@@ -97,7 +97,7 @@ struct TrackerConfig {
   /// The first frame after initialisation is predicted both from a static camera (PTAM) and
   /// from the mean motion per frame over the last initial_velocity_frames posed initialisation
   /// frames before the second view (0 = static only). Default: static first, the motion only when
-  /// the static prediction does not track GOOD (TUM fr2: 12.6 -> 4.8 mm; the office clip, GOOD
+  /// the static prediction does not track GOOD (TUM fr2: 12.6 -> 4.7 mm; the office clip, GOOD
   /// from the static start, unchanged). initial_velocity_first: the motion first and both always
   /// tried (measured: it costs the office clip, README).
   int initial_velocity_frames = 3;
