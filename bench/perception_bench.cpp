@@ -9,10 +9,14 @@
 //     mode 2 "cold":      a fresh Perception (first frame, k-means++ seeding + Lloyd from scratch);
 //     mode 3 "keyframe":  50 points (with ids) appear or disappear each frame, as when the mapper
 //                         adds a keyframe (or culls points): noise filter (incremental, a full
-//                         pass every 25 frames: rebuild_fraction 0.25 of 5000 = 1250 changes) +
-//                         warm K-means with bounds carried by id;
+//                         pass due every 25 frames: rebuild_fraction 0.25 of 5000 = 1250 changes,
+//                         staged over 5 frames: a tree build, then 1250 counts per frame) +
+//                         warm K-means with bounds carried by id (at most 3 Lloyd steps a frame);
 //     mode 4 "growth":    a sliding window over a stream of room samples: every frame 50 new
 //                         points (new ids) arrive and the 50 oldest leave.
+//   Counters p50_us / p95_us / p99_us / max_us: the distribution of the frames' times (the mean
+//   hides the frames that do more: the staged full pass, more Lloyd steps; max includes the
+//   machine's own hiccups, p99 is the robust worst case).
 //   BM_PerceptionFrameFullNoise/<mode>: noise filter counted from scratch on every change
 //                         (rebuild_fraction 0: the cost of a full pass, and of the filter before
 //                         it was incremental).
@@ -21,6 +25,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <chrono>
 #include <random>
 
 #include "aeroptam/perception/detector.hpp"
@@ -145,6 +150,8 @@ void run_frames(benchmark::State& state, perc::DetectorKind kind, bool noise = t
     return in;
   };
   perception->process(input(a));  // warm up: first frame
+  // Per-frame times: the mean hides the frames that do more (a staged full pass, many Lloyd steps).
+  std::vector<double> frame_us;
   for (auto _ : state) {
     if (mode == 2) {
       state.PauseTiming();
@@ -152,11 +159,21 @@ void run_frames(benchmark::State& state, perc::DetectorKind kind, bool noise = t
       state.ResumeTiming();
     }
     const auto& pts = (mode == 1 && frame % 2 == 1) ? b : a;
+    const auto t0 = std::chrono::steady_clock::now();
     const perc::PerceptionFrame f = perception->process(input(pts));
+    frame_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     obstacles = f.obstacles.size();
     benchmark::DoNotOptimize(f.obstacles.data());
   }
   state.counters["obstacles"] = static_cast<double>(obstacles);
+  if (!frame_us.empty()) {
+    std::sort(frame_us.begin(), frame_us.end());
+    auto at = [&](double q) { return frame_us[static_cast<size_t>(q * static_cast<double>(frame_us.size() - 1))]; };
+    state.counters["p50_us"] = at(0.5);
+    state.counters["p95_us"] = at(0.95);
+    state.counters["p99_us"] = at(0.99);
+    state.counters["max_us"] = frame_us.back();
+  }
   const char* labels[] = {"unchanged", "refined", "cold", "keyframe", "growth"};
   state.SetLabel(labels[mode]);
 }

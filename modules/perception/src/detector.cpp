@@ -48,6 +48,7 @@ Status KMeansDetectorConfig::validate() const {
   if (k_fixed < 1) return field_error("kmeans.k_fixed", "expected >= 1");
   if (!(k_dead_band >= 0.0 && k_dead_band < 1.0)) return field_error("kmeans.k_dead_band", "expected in [0, 1)");
   if (kmeans.max_iterations < 1) return field_error("kmeans.max_iterations", "expected >= 1");
+  if (warm_max_iterations < 0) return field_error("kmeans.warm_max_iterations", "expected >= 0 (0 = until converged)");
   if (!(kmeans.tolerance >= 0.0)) return field_error("kmeans.tolerance", "expected >= 0");
   return noise.validate();
 }
@@ -158,7 +159,8 @@ void KMeansDetector::reset() {
 std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
   const Vec3 camera_w = in.T_w_c.translation();
   const std::span<const Vec3> pts = in.points_w;
-  cached_ = same_snapshot(in, prev_points_, prev_ids_, prev_version_);
+  // An identical snapshot reuses the clustering once Lloyd has converged on it.
+  cached_ = last_.converged && same_snapshot(in, prev_points_, prev_ids_, prev_version_);
   if (cached_) return with_distances(clusters_, pts, camera_w);
 
   // The noise filter's verdicts: last frame's until it is updated below.
@@ -262,7 +264,10 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
           warm.lower[i] = std::min(warm.lower[i], std::sqrt(squared_distance(kept_points_[i], centres[c])));
       }
     }
-    last_ = kmeans_from(kept_points_, std::move(centres), config_.kmeans, &warm);
+    KMeansOptions options = config_.kmeans;
+    if (config_.warm_max_iterations > 0)
+      options.max_iterations = std::min(options.max_iterations, config_.warm_max_iterations);
+    last_ = kmeans_from(kept_points_, std::move(centres), options, &warm);
   } else {
     last_ = kmeans(kept_points_, k, config_.kmeans);
   }

@@ -202,12 +202,14 @@ json to_json(const PerceptionConfig& c) {
               {"max_iterations", km.kmeans.max_iterations},
               {"tolerance", km.kmeans.tolerance},
               {"warm_start", km.warm_start},
+              {"warm_max_iterations", km.warm_max_iterations},
               {"noise",
                {{"enabled", km.noise.enabled},
                 {"min_neighbours", km.noise.min_neighbours},
                 {"radius", km.noise.radius},
                 {"radius_factor", km.noise.radius_factor},
-                {"rebuild_fraction", km.noise.rebuild_fraction}}}}},
+                {"rebuild_fraction", km.noise.rebuild_fraction},
+                {"full_pass_chunk", km.noise.full_pass_chunk}}}}},
             {"euclidean",
              {{"clu_thresh", eu.clu_thresh},
               {"max_cluster_size", eu.max_cluster_size},
@@ -265,12 +267,14 @@ Result<PerceptionConfig> perception_config_from_json(const json& j, const std::s
       r.get("max_iterations", km.kmeans.max_iterations);
       r.get("tolerance", km.kmeans.tolerance);
       r.get("warm_start", km.warm_start);
+      r.get("warm_max_iterations", km.warm_max_iterations);
       Reader n = r.child("noise");
       n.get("enabled", km.noise.enabled);
       n.get("min_neighbours", km.noise.min_neighbours);
       n.get("radius", km.noise.radius);
       n.get("radius_factor", km.noise.radius_factor);
       n.get("rebuild_fraction", km.noise.rebuild_fraction);
+      n.get("full_pass_chunk", km.noise.full_pass_chunk);
       n.finish();
       r.finish();
     }

@@ -29,6 +29,7 @@ struct Dataset {
 
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Dataset>, Dataset, 3, uint32_t>;
 
+
 // nanoflann's leaf test is `dist < worstDist()` and its cell bounds are accumulated incrementally
 // (a few ulps of rounding). Reporting a bound slightly above the true one lets every candidate at
 // (or within rounding of) the bound reach addPoint(), which then decides exactly; this gives
@@ -108,13 +109,13 @@ class RadiusSet {
 
 class CountSet {
  public:
-  CountSet(double r_sq, size_t max_count) : r_sq_(r_sq), max_(max_count) {}
+  CountSet(double r_sq, size_t max_count, std::span<const uint8_t> mask) : r_sq_(r_sq), max_(max_count), mask_(mask) {}
   void init() {}
   void clear() { n_ = 0; }
   size_t size() const { return n_; }
   bool full() const { return true; }
-  bool addPoint(double dist, uint32_t /*index*/) {  // NOLINT(readability-identifier-naming)
-    if (dist <= r_sq_) ++n_;
+  bool addPoint(double dist, uint32_t index) {  // NOLINT(readability-identifier-naming)
+    if (dist <= r_sq_ && (mask_.empty() || mask_[index])) ++n_;
     return n_ < max_;  // false stops the search
   }
   double worstDist() const { return above(r_sq_); }
@@ -122,6 +123,7 @@ class CountSet {
  private:
   double r_sq_;
   size_t max_;
+  std::span<const uint8_t> mask_;
   size_t n_ = 0;
 };
 
@@ -173,19 +175,21 @@ void PointKdTree::knn(const Vec3& q, size_t k, std::vector<Neighbour>& out) cons
   impl_->tree->findNeighbors(set, q.data(), SearchParams());
 }
 
-void PointKdTree::radius(const Vec3& q, double radius, std::vector<Neighbour>& out) const {
+void PointKdTree::radius(const Vec3& q, double radius, std::vector<Neighbour>& out, bool sorted) const {
   out.clear();
   if (size() == 0 || !(radius >= 0.0)) return;
   RadiusSet set(radius * radius, out);
   impl_->tree->findNeighbors(set, q.data(), SearchParams());
+  if (!sorted) return;
   std::sort(out.begin(), out.end(), [](const Neighbour& a, const Neighbour& b) {
     return a.dist_sq < b.dist_sq || (a.dist_sq == b.dist_sq && a.index < b.index);
   });
 }
 
-size_t PointKdTree::radius_count(const Vec3& q, double radius, size_t max_count) const {
+size_t PointKdTree::radius_count(const Vec3& q, double radius, size_t max_count, std::span<const uint8_t> mask) const {
   if (size() == 0 || max_count == 0 || !(radius >= 0.0)) return 0;
-  CountSet set(radius * radius, max_count);
+  AEROPTAM_CHECK(mask.empty() || mask.size() == size(), "PointKdTree::radius_count: the mask needs one entry per point");
+  CountSet set(radius * radius, max_count, mask);
   impl_->tree->findNeighbors(set, q.data(), SearchParams());
   return set.size();
 }

@@ -16,6 +16,7 @@ Status NoiseFilterConfig::validate() const {
   if (!(radius >= 0.0)) return bad("radius", "expected >= 0 (0 = automatic)");
   if (!(radius_factor > 0.0)) return bad("radius_factor", "expected > 0");
   if (!(rebuild_fraction >= 0.0)) return bad("rebuild_fraction", "expected >= 0 (0 = full pass on every change)");
+  if (full_pass_chunk < 0) return bad("full_pass_chunk", "expected >= 0 (0 = the whole full pass in one update)");
   return {};
 }
 
@@ -25,35 +26,27 @@ NoiseFilter::NoiseFilter(NoiseFilterConfig config) : config_(config) {
 }
 
 void NoiseFilter::reset() {
-  tree_.rebuild({});
-  added_.clear();
-  live_.clear();
-  count_.clear();
-  exact_.clear();
-  prev_ids_.clear();
-  prev_slot_.clear();
-  counted_at_full_ = 0;
-  changes_since_full_ = 0;
-  r_ = 0.0;
+  cur_ = Generation{};
+  next_ = Generation{};
   incremental_ = false;
   kept_.clear();
 }
 
-const Vec3& NoiseFilter::reference(uint32_t slot) const {
-  const size_t n_tree = tree_.size();
-  return slot < n_tree ? tree_.points()[slot] : added_[slot - n_tree];
+const Vec3& NoiseFilter::Generation::reference(uint32_t slot) const {
+  const size_t n_tree = tree.size();
+  return slot < n_tree ? tree.points()[slot] : added[slot - n_tree];
 }
 
 template <typename F>
-void NoiseFilter::for_each_live_neighbour(const Vec3& q, uint32_t self, F&& f) {
-  tree_.radius(q, r_, scratch_);
+void NoiseFilter::for_each_live_neighbour(const Generation& g, const Vec3& q, uint32_t self, F&& f) {
+  g.tree.radius(q, g.r, scratch_, /*sorted=*/false);
   for (const Neighbour& nb : scratch_)
-    if (nb.index != self && live_[nb.index]) f(nb.index);
-  const double r_sq = r_ * r_;
-  const auto n_tree = static_cast<uint32_t>(tree_.size());
-  for (size_t j = 0; j < added_.size(); ++j) {
+    if (nb.index != self && g.live[nb.index]) f(nb.index);
+  const double r_sq = g.r * g.r;
+  const auto n_tree = static_cast<uint32_t>(g.tree.size());
+  for (size_t j = 0; j < g.added.size(); ++j) {
     const auto slot = n_tree + static_cast<uint32_t>(j);
-    if (slot != self && live_[slot] && squared_distance(q, added_[j]) <= r_sq) f(slot);
+    if (slot != self && g.live[slot] && squared_distance(q, g.added[j]) <= r_sq) f(slot);
   }
 }
 
@@ -64,111 +57,170 @@ const std::vector<uint32_t>& NoiseFilter::update(std::span<const Vec3> points, s
     for (size_t i = 0; i < points.size(); ++i) kept_[i] = static_cast<uint32_t>(i);
     return kept_;
   }
-  if (!incremental(points, ids)) full(points, ids);
+  const bool have_ids = !ids.empty() && ids.size() == points.size();
+  if (config_.rebuild_fraction <= 0.0 || !have_ids || cur_.prev_ids.empty() || cur_.tree.size() == 0) {
+    full(points, ids);
+    return kept_;
+  }
+  // Both generations were last brought up to the same snapshot: one id match serves both.
+  const std::vector<int32_t> old_index = index_in_old(cur_.prev_ids, ids);
+  Diff d;
+  if (!diff(cur_, old_index, d)) {
+    full(points, ids);
+    return kept_;
+  }
+  const size_t changes = cur_.changes_since_full + d.n_new + d.removed.size();
+  const double limit = config_.rebuild_fraction * static_cast<double>(cur_.counted_at_full);
+  const auto n_changes = static_cast<double>(changes);
+  if (n_changes > limit && (config_.full_pass_chunk == 0 || n_changes > 2.0 * limit)) {
+    full(points, ids);
+    return kept_;
+  }
+  if (next_.started) {
+    Diff dn;
+    if (!diff(next_, old_index, dn)) {
+      full(points, ids);
+      return kept_;
+    }
+    apply(next_, points, ids, dn);
+    count_some(next_, static_cast<size_t>(config_.full_pass_chunk));
+  }
+  if (next_.started && next_.complete()) {
+    cur_ = std::move(next_);
+    next_ = Generation{};
+  } else {
+    apply(cur_, points, ids, d);
+    if (!next_.started && n_changes > limit) begin(next_, points, ids);
+  }
+  set_kept(cur_, points.size());
+  incremental_ = true;
   return kept_;
 }
 
-void NoiseFilter::full(std::span<const Vec3> points, std::span<const uint64_t> ids) {
-  tree_.rebuild(points);
-  added_.clear();
+void NoiseFilter::begin(Generation& g, std::span<const Vec3> points, std::span<const uint64_t> ids) const {
+  g = Generation{};
+  g.started = true;
+  g.tree.rebuild(points);
   const size_t n = points.size();
-  r_ = config_.radius > 0.0 ? config_.radius : config_.radius_factor * median_nn_distance(tree_);
+  g.r = config_.radius > 0.0 ? config_.radius : config_.radius_factor * median_nn_distance(g.tree);
+  g.live.assign(n, 1);
+  g.count.assign(n, 0);
+  g.exact.assign(n, 0);
+  // Ids are remembered only when there is one per point (else the next update is a full pass).
+  if (ids.size() == n) g.prev_ids.assign(ids.begin(), ids.end());
+  g.prev_slot.resize(g.prev_ids.size());
+  for (size_t i = 0; i < g.prev_slot.size(); ++i) g.prev_slot[i] = static_cast<uint32_t>(i);
+  g.counted_at_full = n;
+}
+
+void NoiseFilter::count_some(Generation& g, size_t budget) {
   // Counted up to min_neighbours + kCountSlack: a saturated count is a lower bound, which
   // removals can take kCountSlack times before the point must be counted again.
   const auto cap = static_cast<size_t>(config_.min_neighbours + kCountSlack);
-  live_.assign(n, 1);
-  count_.resize(n);
-  exact_.resize(n);
-  kept_.clear();
-  kept_.reserve(n);
-  for (size_t i = 0; i < n; ++i) {
-    // radius_count includes the point itself (it is in the tree).
-    const size_t c = tree_.radius_count(points[i], r_, cap + 1);
-    count_[i] = static_cast<int>(c > 0 ? c - 1 : 0);
-    exact_[i] = static_cast<size_t>(count_[i]) < cap;
-    if (count_[i] >= config_.min_neighbours) kept_.push_back(static_cast<uint32_t>(i));
+  const size_t n_tree = g.tree.size();
+  const size_t end = std::min(n_tree, g.counted + budget);
+  // Untouched since begin(): every tree slot live and nothing added, the tree answers alone.
+  const bool pristine = g.changes_since_full == 0;
+  const std::span<const uint8_t> mask =
+      pristine ? std::span<const uint8_t>() : std::span<const uint8_t>(g.live.data(), n_tree);
+  const double r_sq = g.r * g.r;
+  for (size_t i = g.counted; i < end; ++i) {
+    if (!g.live[i]) continue;
+    const Vec3& p = g.tree.points()[i];
+    // radius_count includes the point itself (it is in the tree and live).
+    size_t c = g.tree.radius_count(p, g.r, cap + 1, mask);
+    c = c > 0 ? c - 1 : 0;
+    for (size_t j = 0; j < g.added.size() && c < cap; ++j)
+      if (g.live[n_tree + j] && squared_distance(p, g.added[j]) <= r_sq) ++c;
+    g.count[i] = static_cast<int>(c);
+    g.exact[i] = c < cap;
   }
-  // Ids are remembered only when there is one per point (else the next update is a full pass).
-  if (ids.size() == n) {
-    prev_ids_.assign(ids.begin(), ids.end());
-  } else {
-    prev_ids_.clear();
-  }
-  prev_slot_.resize(prev_ids_.size());
-  for (size_t i = 0; i < prev_slot_.size(); ++i) prev_slot_[i] = static_cast<uint32_t>(i);
-  counted_at_full_ = n;
-  changes_since_full_ = 0;
+  g.counted = end;
 }
 
-bool NoiseFilter::incremental(std::span<const Vec3> points, std::span<const uint64_t> ids) {
-  if (config_.rebuild_fraction <= 0.0 || ids.empty() || ids.size() != points.size() || prev_ids_.empty() ||
-      tree_.size() == 0)
-    return false;
-  // Slot of every point of this snapshot (kNew when it was not in the last one).
-  constexpr uint32_t kNew = UINT32_MAX;
-  std::vector<uint32_t> slot(ids.size(), kNew);
-  const std::vector<int32_t> old_index = index_in_old(prev_ids_, ids);
-  for (size_t b = 0; b < ids.size(); ++b)
-    if (old_index[b] >= 0) slot[b] = prev_slot_[static_cast<size_t>(old_index[b])];
+void NoiseFilter::full(std::span<const Vec3> points, std::span<const uint64_t> ids) {
+  next_ = Generation{};
+  begin(cur_, points, ids);
+  count_some(cur_, cur_.tree.size());
+  set_kept(cur_, points.size());
+}
+
+bool NoiseFilter::diff(const Generation& g, const std::vector<int32_t>& old_index, Diff& d) {
+  d.slot.assign(old_index.size(), kNew);
+  for (size_t b = 0; b < old_index.size(); ++b)
+    if (old_index[b] >= 0) d.slot[b] = g.prev_slot[static_cast<size_t>(old_index[b])];
   // Which live slots are still there; a repeated id (or slot) means the snapshot is not what the
   // ids say: count it from scratch.
-  std::vector<uint8_t> seen(live_.size(), 0);
-  size_t n_new = 0;
-  for (uint32_t s : slot) {
+  std::vector<uint8_t> seen(g.live.size(), 0);
+  d.n_new = 0;
+  for (uint32_t s : d.slot) {
     if (s == kNew) {
-      ++n_new;
+      ++d.n_new;
       continue;
     }
     if (seen[s]) return false;
     seen[s] = 1;
   }
-  std::vector<uint32_t> removed;
-  for (uint32_t s = 0; s < live_.size(); ++s)
-    if (live_[s] && !seen[s]) removed.push_back(s);
-  const size_t changes = changes_since_full_ + n_new + removed.size();
-  if (static_cast<double>(changes) > config_.rebuild_fraction * static_cast<double>(counted_at_full_)) return false;
+  d.removed.clear();
+  for (uint32_t s = 0; s < g.live.size(); ++s)
+    if (g.live[s] && !seen[s]) d.removed.push_back(s);
+  return true;
+}
 
+void NoiseFilter::apply(Generation& g, std::span<const Vec3> points, std::span<const uint64_t> ids, Diff& d) {
   const int m = config_.min_neighbours;
-  // Removals: one less for every live neighbour of a removed point. A saturated count (a lower
-  // bound) that falls below min_neighbours is counted again exactly.
-  for (uint32_t s : removed) live_[s] = 0;
+  const size_t n_tree = g.tree.size();
+  // Tree slots not yet counted by a staged pass get their count when their chunk comes.
+  auto counted = [&](uint32_t s) { return s >= n_tree || s < g.counted; };
+  // Removals: one less for every counted live neighbour of a removed point. A saturated count
+  // (a lower bound) that falls below min_neighbours is counted again exactly.
+  for (uint32_t s : d.removed) g.live[s] = 0;
   std::vector<uint32_t> recount;
-  for (uint32_t s : removed)
-    for_each_live_neighbour(reference(s), s, [&](uint32_t o) {
-      --count_[o];
-      if (!exact_[o] && count_[o] < m) recount.push_back(o);
+  for (uint32_t s : d.removed)
+    for_each_live_neighbour(g, g.reference(s), s, [&](uint32_t o) {
+      if (!counted(o)) return;
+      --g.count[o];
+      if (!g.exact[o] && g.count[o] < m) recount.push_back(o);
     });
   std::sort(recount.begin(), recount.end());
   recount.erase(std::unique(recount.begin(), recount.end()), recount.end());
   for (uint32_t o : recount) {
     int c = 0;
-    for_each_live_neighbour(reference(o), o, [&](uint32_t) { ++c; });
-    count_[o] = c;
-    exact_[o] = 1;
+    for_each_live_neighbour(g, g.reference(o), o, [&](uint32_t) { ++c; });
+    g.count[o] = c;
+    g.exact[o] = 1;
   }
   // Additions: each new point counts the live points near it, and is counted in theirs.
-  for (size_t b = 0; b < ids.size(); ++b) {
-    if (slot[b] != kNew) continue;
-    const auto s = static_cast<uint32_t>(live_.size());
-    added_.push_back(points[b]);
-    live_.push_back(1);
-    count_.push_back(0);
-    exact_.push_back(1);
-    for_each_live_neighbour(points[b], s, [&](uint32_t o) {
-      ++count_[o];
-      ++count_[s];
+  for (size_t b = 0; b < d.slot.size(); ++b) {
+    if (d.slot[b] != kNew) continue;
+    const auto s = static_cast<uint32_t>(g.live.size());
+    g.added.push_back(points[b]);
+    g.live.push_back(1);
+    g.count.push_back(0);
+    g.exact.push_back(1);
+    for_each_live_neighbour(g, points[b], s, [&](uint32_t o) {
+      if (counted(o)) ++g.count[o];
+      ++g.count[s];
     });
-    slot[b] = s;
+    d.slot[b] = s;
   }
+  g.prev_ids.assign(ids.begin(), ids.end());
+  g.prev_slot = std::move(d.slot);
+  g.changes_since_full += d.n_new + d.removed.size();
+}
+
+void NoiseFilter::set_kept(const Generation& g, size_t n_points) {
   kept_.clear();
-  kept_.reserve(points.size());
-  for (size_t b = 0; b < slot.size(); ++b)
-    if (count_[slot[b]] >= m) kept_.push_back(static_cast<uint32_t>(b));
-  prev_ids_.assign(ids.begin(), ids.end());
-  prev_slot_ = std::move(slot);
-  changes_since_full_ = changes;
-  incremental_ = true;
-  return true;
+  kept_.reserve(n_points);
+  const int m = config_.min_neighbours;
+  if (g.prev_slot.size() == n_points) {
+    for (size_t b = 0; b < n_points; ++b)
+      if (g.count[g.prev_slot[b]] >= m) kept_.push_back(static_cast<uint32_t>(b));
+  } else {
+    // No ids: the snapshot's points are the tree's slots in order.
+    for (size_t b = 0; b < n_points; ++b)
+      if (g.count[b] >= m) kept_.push_back(static_cast<uint32_t>(b));
+  }
 }
 
 }  // namespace aeroptam::perception

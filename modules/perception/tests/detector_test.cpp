@@ -192,12 +192,15 @@ TEST(KMeansDetector, WarmStartKeepsClustersWhenThePointsJitter) {
 
 TEST(KMeansDetector, RefinedSnapshotEqualsLloydFromLastCentres) {
   // Same points (same ids), refined positions: the detector keeps the noise verdicts and its
-  // warm start with carried bounds equals a plain Lloyd from last frame's centres.
+  // warm start with carried bounds equals a plain Lloyd from last frame's centres with the same
+  // cap on Lloyd steps per frame.
   std::vector<Vec3> pts;
   for (int b = 0; b < 5; ++b) box_points(Vec3(3.0 * b, 1.0 * b, 0), Vec3(0.6, 0.6, 0.6), 300, 30u + b, pts);
   std::vector<uint64_t> ids(pts.size());
   std::iota(ids.begin(), ids.end(), uint64_t{1000});
   KMeansDetector det;
+  KMeansOptions capped;
+  capped.max_iterations = KMeansDetectorConfig{}.warm_max_iterations;
   PerceptionInput in = input_for(pts);
   in.point_ids = ids;
   det.detect(in);
@@ -213,7 +216,7 @@ TEST(KMeansDetector, RefinedSnapshotEqualsLloydFromLastCentres) {
   EXPECT_EQ(det.last_kept(), kept_first);
   std::vector<Vec3> kept_points;
   for (uint32_t i : kept_first) kept_points.push_back(refined[i]);
-  const KMeansResult plain = kmeans_from(kept_points, first.centres, {});
+  const KMeansResult plain = kmeans_from(kept_points, first.centres, capped);
   EXPECT_EQ(det.last_clustering().assignment, plain.assignment);
   EXPECT_EQ(det.last_clustering().centres, plain.centres);
   EXPECT_EQ(det.last_clustering().iterations, plain.iterations);
@@ -230,9 +233,48 @@ TEST(KMeansDetector, RefinedSnapshotEqualsLloydFromLastCentres) {
   det.detect(in);
   std::vector<Vec3> kept_more;
   for (uint32_t i : det.last_kept()) kept_more.push_back(more[i]);
-  const KMeansResult plain2 = kmeans_from(kept_more, before.centres, {});
+  const KMeansResult plain2 = kmeans_from(kept_more, before.centres, capped);
   EXPECT_EQ(det.last_clustering().assignment, plain2.assignment);
   EXPECT_EQ(det.last_clustering().centres, plain2.centres);
+}
+
+// A warm start runs at most warm_max_iterations Lloyd steps per frame; the same snapshot again
+// continues Lloyd where it stopped (not cached) until it converges, and ends where an uncapped
+// Lloyd from the first frame's centres ends; after that the snapshot is reused as it is.
+TEST(KMeansDetector, CappedWarmStartsConvergeOverFramesToLloyd) {
+  std::vector<Vec3> pts;
+  for (int b = 0; b < 6; ++b) box_points(Vec3(2.0 * b, 0.7 * b, 0), Vec3(0.8, 0.8, 0.5), 250, 50u + b, pts);
+  std::vector<uint64_t> ids(pts.size());
+  std::iota(ids.begin(), ids.end(), uint64_t{1});
+  KMeansDetectorConfig cfg;
+  cfg.warm_max_iterations = 1;
+  KMeansDetector det(cfg);
+  PerceptionInput in = input_for(pts);
+  in.point_ids = ids;
+  det.detect(in);
+  const KMeansResult first = det.last_clustering();
+  // Move one box: its clusters need several Lloyd steps to follow.
+  std::vector<Vec3> moved = pts;
+  for (size_t i = 0; i < 250; ++i) moved[i] += Vec3(0.9, 0.4, 0.0);
+  in.points_w = moved;
+  std::vector<Vec3> kept;
+  det.detect(in);
+  for (uint32_t i : det.last_kept()) kept.push_back(moved[i]);
+  const KMeansResult lloyd = kmeans_from(kept, first.centres, {});
+  ASSERT_GT(lloyd.iterations, 3) << "the scene must need several steps";
+  EXPECT_EQ(det.last_clustering().iterations, 1);
+  EXPECT_FALSE(det.last_clustering().converged);
+  int frames = 1;
+  while (!det.last_clustering().converged && frames < 200) {
+    det.detect(in);
+    EXPECT_FALSE(det.last_was_cached());
+    ++frames;
+  }
+  EXPECT_GT(frames, 2);
+  EXPECT_EQ(det.last_clustering().centres, lloyd.centres);
+  EXPECT_EQ(det.last_clustering().assignment, lloyd.assignment);
+  det.detect(in);
+  EXPECT_TRUE(det.last_was_cached());
 }
 
 TEST(KMeansDetector, ValidateNamesTheField) {

@@ -67,6 +67,21 @@ TEST_P(KdTreeRandom, QueriesMatchBruteForce) {
       for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].index, want[i].index);
       for (size_t m : {size_t{1}, size_t{4}, size_t{1000000}})
         EXPECT_EQ(tree.radius_count(q, r, m), std::min(m, want.size())) << "r=" << r << " m=" << m;
+      // Unsorted: the same points.
+      tree.radius(q, r, got, /*sorted=*/false);
+      std::vector<uint32_t> a, b;
+      for (const Neighbour& x : got) a.push_back(x.index);
+      for (const Neighbour& x : want) b.push_back(x.index);
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      EXPECT_EQ(a, b) << "r=" << r;
+      // Masked count: only the points whose mask entry is set (every third point masked out).
+      std::vector<uint8_t> mask(pts.size());
+      for (size_t i = 0; i < mask.size(); ++i) mask[i] = i % 3 != 0;
+      size_t masked = 0;
+      for (const Neighbour& x : want) masked += mask[x.index];
+      for (size_t m : {size_t{1}, size_t{4}, size_t{1000000}})
+        EXPECT_EQ(tree.radius_count(q, r, m, mask), std::min(m, masked)) << "r=" << r << " m=" << m;
     }
   }
 }

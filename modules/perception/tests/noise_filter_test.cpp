@@ -192,6 +192,7 @@ TEST(NoiseFilter, RemovalsFromADenseBlobKeepTheRestOfIt) {
 TEST(NoiseFilter, AFullPassComesBackWhenManyPointsChanged) {
   const auto all = cloud(2000, 3);
   NoiseFilterConfig cfg;  // automatic radius, rebuild after a quarter changed
+  cfg.full_pass_chunk = 0;  // the whole pass in the update that finds it due
   NoiseFilter f(cfg);
   f.update(take(all, range(0, 1000)).points, range(0, 1000));
   const double r0 = f.radius();
@@ -206,6 +207,114 @@ TEST(NoiseFilter, AFullPassComesBackWhenManyPointsChanged) {
   s = take(all, range(0, 1300));
   const auto& kept = f.update(s.points, s.ids);
   EXPECT_FALSE(f.last_was_incremental());
+  EXPECT_NE(f.radius(), r0);
+  EXPECT_EQ(kept, brute_kept(s.points, f.radius(), cfg.min_neighbours));
+}
+
+// The staged full pass: the update that finds it due builds the next generation over its
+// snapshot, the following ones count full_pass_chunk points each while points keep coming and
+// going, and the update that counts the last chunk switches to it. Every update's verdicts are
+// exact for the generation in use: the old radius until the switch, then the radius of the
+// snapshot the pass was started on.
+TEST(NoiseFilter, AStagedFullPassCountsAcrossUpdatesAndSwitchesWhenDone) {
+  const auto all = cloud(3000, 9);
+  NoiseFilterConfig cfg;  // automatic radius
+  cfg.full_pass_chunk = 300;
+  NoiseFilter f(cfg);
+  std::vector<uint64_t> ids = range(0, 1000);
+  f.update(take(all, ids).points, ids);
+  const double r0 = f.radius();
+  // 300 new points: 30 % > 25 %: the pass is started on this snapshot, verdicts still with r0.
+  ids = range(0, 1300);
+  auto s = take(all, ids);
+  EXPECT_EQ(f.update(s.points, s.ids), brute_kept(s.points, r0, cfg.min_neighbours));
+  EXPECT_TRUE(f.last_was_incremental());
+  EXPECT_TRUE(f.full_pass_pending());
+  EXPECT_EQ(f.radius(), r0);
+  NoiseFilter fresh(cfg);
+  fresh.update(s.points, s.ids);
+  const double r1 = fresh.radius();  // the radius of the snapshot the pass started on
+  ASSERT_NE(r1, r0);
+  // 1300 points, 300 per update: 5 counting updates, with changes (some of the pass's points
+  // removed before and after their chunk was counted, new points added) in each.
+  std::mt19937 rng(4);
+  uint64_t next_id = 1300;
+  int updates = 0;
+  while (f.full_pass_pending()) {
+    ASSERT_LT(updates, 10);
+    std::shuffle(ids.begin(), ids.end(), rng);
+    ids.resize(ids.size() - 15);
+    for (int i = 0; i < 20; ++i) ids.push_back(next_id++);
+    s = take(all, ids);
+    const auto& kept = f.update(s.points, s.ids);
+    ++updates;
+    EXPECT_TRUE(f.last_was_incremental());
+    const double r = f.full_pass_pending() ? r0 : r1;
+    EXPECT_EQ(f.radius(), r) << "update " << updates;
+    ASSERT_EQ(kept, brute_kept(s.points, r, cfg.min_neighbours)) << "update " << updates;
+  }
+  EXPECT_EQ(updates, 5);
+  // After the switch: incremental on the new generation.
+  ids.resize(ids.size() - 10);
+  s = take(all, ids);
+  EXPECT_EQ(f.update(s.points, s.ids), brute_kept(s.points, r1, cfg.min_neighbours));
+  EXPECT_TRUE(f.last_was_incremental());
+}
+
+// Groups of 4 points (3 neighbours each: kept) far apart: taking one point out of a group makes
+// the other three noise, putting one next to a group of 3 makes it kept again. Such changes made
+// while the staged pass counts, to groups whose chunk was counted already and to groups whose
+// chunk comes later, must all show in the verdicts after the switch.
+TEST(NoiseFilter, AStagedFullPassSeesTheChangesMadeWhileItCounts) {
+  std::vector<Vec3> all;
+  auto group = [&](double x, int n) {
+    for (int i = 0; i < n; ++i) all.emplace_back(x, 0.02 * i, 0.0);
+  };
+  for (int g = 0; g < 300; ++g) group(5.0 * g, 4);          // ids 0..1199
+  for (int g = 0; g < 100; ++g) group(5.0 * g + 2.5, 3);    // ids 1200..1499: groups of 3 (noise)
+  const size_t n_spare = all.size();
+  for (int g = 0; g < 100; ++g) all.emplace_back(5.0 * g + 2.5, 0.1, 0.0);  // the 4th of each group of 3
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.3;
+  cfg.rebuild_fraction = 0.2;
+  cfg.full_pass_chunk = 200;
+  NoiseFilter f(cfg);
+  std::vector<uint64_t> ids = range(0, 1200);
+  f.update(take(all, ids).points, ids);
+  ids = range(0, 1500);  // 25 % new (> 20 %): the pass starts on this snapshot
+  auto s = take(all, ids);
+  f.update(s.points, s.ids);
+  ASSERT_TRUE(f.full_pass_pending());
+  int updates = 0;
+  while (f.full_pass_pending()) {
+    ASSERT_LT(updates, 20);
+    // Take the first point out of two groups of 4: one early (counted chunk) and one late.
+    const auto early = static_cast<uint64_t>(4 * (2 * updates));
+    const auto late = static_cast<uint64_t>(4 * (299 - 2 * updates));
+    std::erase_if(ids, [&](uint64_t id) { return id == early || id == late; });
+    // Complete two groups of 3.
+    ids.push_back(n_spare + static_cast<uint64_t>(2 * updates));
+    ids.push_back(n_spare + static_cast<uint64_t>(99 - 2 * updates));
+    s = take(all, ids);
+    const auto& kept = f.update(s.points, s.ids);
+    ++updates;
+    ASSERT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours)) << "update " << updates;
+  }
+  EXPECT_EQ(updates, 8);  // 1500 points, 200 per update
+  // The changes removed 2 x 8 groups' kept points and added 2 x 8 kept groups.
+  EXPECT_EQ(f.kept().size(), 1200u - 16u * 4u + 16u * 4u);
+}
+
+// A change of more than twice rebuild_fraction (a new map) is counted from scratch at once.
+TEST(NoiseFilter, AMuchChangedSnapshotIsCountedAtOnce) {
+  const auto all = cloud(2000, 5);
+  NoiseFilterConfig cfg;
+  NoiseFilter f(cfg);
+  f.update(take(all, range(0, 1000)).points, range(0, 1000));
+  const auto s = take(all, range(600, 1700));  // 400 removed, 700 new: 110 %
+  const auto& kept = f.update(s.points, s.ids);
+  EXPECT_FALSE(f.last_was_incremental());
+  EXPECT_FALSE(f.full_pass_pending());
   EXPECT_EQ(kept, brute_kept(s.points, f.radius(), cfg.min_neighbours));
 }
 

@@ -38,19 +38,23 @@
 // would otherwise pull centres towards them, stretch boxes, and an outlier near the camera would
 // become a cluster's "nearest point"). r = 4 x the median nearest-neighbour distance of the
 // snapshot (estimated on at most 256 points), so the rule needs no metric scale. A full pass costs
-// a k-d tree build and one radius count per point (~1.1 ms for 5000 points); with point ids the
+// a k-d tree build and one radius count per point (~1.4 ms for 5000 points); with point ids the
 // filter applies added and removed points incrementally (noise_filter.hpp) and makes a full pass
-// only after a quarter of the points changed (noise.rebuild_fraction); noise.enabled = false
-// saves it all.
+// only after a quarter of the points changed (noise.rebuild_fraction), spread over the following
+// frames (noise.full_pass_chunk points counted per frame); noise.enabled = false saves it all.
 // Warm start (default on): the map changes little from frame to frame, so Lloyd starts from last
 // frame's centres (k-means++ D^2 sampling adds centres when k grows, D^2 taken to each point's
 // assigned centre; the least populated centres are dropped when k shrinks), and every point that
 // was clustered last frame (matched by point id, or by index when the snapshot has the same size
 // and no ids) carries its Hamerly bounds, widened by how far it moved, so that most points need no
-// distance computation. This keeps clusters, hence ids, stable; the result equals Lloyd from
-// those centres.
-// Snapshots: identical to the previous one (same map_version when given, and same points): the
-// previous clustering is reused outright, only the pose-dependent fields are recomputed. Same
+// distance computation. This keeps clusters, hence ids, stable. A warm start runs at most
+// warm_max_iterations Lloyd steps per frame (3; 0 = until the centres stop moving): when the map
+// keeps changing, full convergence is out of date one frame later, so Lloyd continues on the
+// next frames instead (each frame starts where the last one stopped); a snapshot identical to
+// the last one is clustered again until Lloyd has converged, so an unchanging map reaches the
+// result of Lloyd from those centres.
+// Snapshots: identical to the previous one (same map_version when given, and same points) after a
+// converged clustering: the previous clustering is reused outright, only the pose-dependent fields are recomputed. Same
 // structure (same ids, or same size without ids) with refined positions (after bundle
 // adjustment): the noise verdicts are kept (refinement moves points by far less than r) and only
 // K-means runs (warm). Changed structure (points added or removed): noise filter and warm K-means.
@@ -104,6 +108,9 @@ struct KMeansDetectorConfig {
   KMeansOptions kmeans{};
   /// Start from last frame's centres (see the header comment); false = seed every frame.
   bool warm_start = true;
+  /// Lloyd steps per frame after a warm start (Lloyd continues on the next frame); 0 = until
+  /// converged (or kmeans.max_iterations).
+  int warm_max_iterations = 3;
   NoiseFilterConfig noise{};
   Status validate() const;
 };

@@ -4,8 +4,8 @@
 //
 // Responsible for: exact nearest-neighbour, k-nearest and fixed-radius queries in Euclidean
 // distance (the paper's Minkowski distance with lambda = 2), with deterministic tie-breaking.
-// Not responsible for: incremental insertion (rebuild it: building 5000 points takes well under a
-// millisecond, see bench/perception_bench.cpp), other metrics, approximate search.
+// Not responsible for: incremental insertion (rebuild it: building 5000 points takes 0.5 ms, see
+// bench/perception_bench.cpp), other metrics, approximate search.
 //
 // Thread: a built tree is immutable; concurrent const queries are safe. Building is not.
 #include <cstdint>
@@ -60,13 +60,16 @@ class PointKdTree {
   /// tree holds fewer than k points. Replaces the contents of `out`.
   void knn(const Vec3& q, size_t k, std::vector<Neighbour>& out) const;
 
-  /// Every point with |p - q| <= radius (inclusive), sorted by ascending distance then index.
-  /// Replaces the contents of `out`. radius in the points' units (map units).
-  void radius(const Vec3& q, double radius, std::vector<Neighbour>& out) const;
+  /// Every point with |p - q| <= radius (inclusive), sorted by ascending distance then index
+  /// (sorted = false: the same points in the tree's traversal order, which is deterministic for a
+  /// given tree, without the sort). Replaces the contents of `out`. radius in the points' units
+  /// (map units).
+  void radius(const Vec3& q, double radius, std::vector<Neighbour>& out, bool sorted = true) const;
 
   /// Number of points with |p - q| <= radius, counting stops (and returns) at max_count: a cheap
   /// "has at least m neighbours" test. The query point itself is counted if it is in the tree.
-  size_t radius_count(const Vec3& q, double radius, size_t max_count) const;
+  /// With a mask (one entry per point), only points whose entry is non-zero are counted.
+  size_t radius_count(const Vec3& q, double radius, size_t max_count, std::span<const uint8_t> mask = {}) const;
 
  private:
   struct Impl;
