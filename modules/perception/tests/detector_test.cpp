@@ -56,6 +56,20 @@ PerceptionInput input_for(const std::vector<Vec3>& pts) {
   return in;
 }
 
+// n boxes of points, box b centred at b * step, with ids first_id, first_id + 1, ...
+struct IdBoxes {
+  std::vector<Vec3> pts;
+  std::vector<uint64_t> ids;
+};
+IdBoxes id_boxes(int n, const Vec3& step, const Vec3& half, int per_box, uint32_t seed, uint64_t first_id) {
+  IdBoxes out;
+  for (int b = 0; b < n; ++b)
+    box_points(static_cast<double>(b) * step, half, per_box, seed + static_cast<uint32_t>(b), out.pts);
+  out.ids.resize(out.pts.size());
+  std::iota(out.ids.begin(), out.ids.end(), first_id);
+  return out;
+}
+
 TEST(EuclideanClusterDetector, FindsSeparatedBoxesAndDropsSmallClusters) {
   std::vector<Vec3> pts;
   box_points(Vec3(5, 0, 0), Vec3(0.5, 0.5, 0.5), 200, 1, pts);
@@ -194,10 +208,7 @@ TEST(KMeansDetector, RefinedSnapshotEqualsLloydFromLastCentres) {
   // Same points (same ids), refined positions: the detector keeps the noise verdicts and its
   // warm start with carried bounds equals a plain Lloyd from last frame's centres with the same
   // cap on Lloyd steps per frame.
-  std::vector<Vec3> pts;
-  for (int b = 0; b < 5; ++b) box_points(Vec3(3.0 * b, 1.0 * b, 0), Vec3(0.6, 0.6, 0.6), 300, 30u + b, pts);
-  std::vector<uint64_t> ids(pts.size());
-  std::iota(ids.begin(), ids.end(), uint64_t{1000});
+  const auto [pts, ids] = id_boxes(5, Vec3(3.0, 1.0, 0), Vec3(0.6, 0.6, 0.6), 300, 30u, 1000);
   KMeansDetector det;
   KMeansOptions capped;
   capped.max_iterations = KMeansDetectorConfig{}.warm_max_iterations;
@@ -242,10 +253,7 @@ TEST(KMeansDetector, RefinedSnapshotEqualsLloydFromLastCentres) {
 // continues Lloyd where it stopped (not cached) until it converges, and ends where an uncapped
 // Lloyd from the first frame's centres ends; after that the snapshot is reused as it is.
 TEST(KMeansDetector, CappedWarmStartsConvergeOverFramesToLloyd) {
-  std::vector<Vec3> pts;
-  for (int b = 0; b < 6; ++b) box_points(Vec3(2.0 * b, 0.7 * b, 0), Vec3(0.8, 0.8, 0.5), 250, 50u + b, pts);
-  std::vector<uint64_t> ids(pts.size());
-  std::iota(ids.begin(), ids.end(), uint64_t{1});
+  const auto [pts, ids] = id_boxes(6, Vec3(2.0, 0.7, 0), Vec3(0.8, 0.8, 0.5), 250, 50u, 1);
   KMeansDetectorConfig cfg;
   cfg.warm_max_iterations = 1;
   KMeansDetector det(cfg);
