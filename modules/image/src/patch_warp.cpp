@@ -39,13 +39,23 @@ std::optional<WarpedTemplate> make_warped_template_at_level(const ImagePyramid& 
   const double max_y = im.rows - 1;
   const std::size_t stride = im.step[0];
   const std::uint8_t* data = im.ptr<std::uint8_t>(0);
+  // The sample positions are affine in (c, r): the extremes are at the patch's four corners, so
+  // the patch is inside the image iff those four are (NaN fails the test too).
+  for (const int r : {0, kPatchSize - 1}) {
+    for (const int c : {0, kPatchSize - 1}) {
+      const double dr = r - kPatchCentre;
+      const double dc = c - kPatchCentre;
+      const double sx = source_pos.x() + m(0, 0) * dc + m(0, 1) * dr;
+      const double sy = source_pos.y() + m(1, 0) * dc + m(1, 1) * dr;
+      if (!(sx >= 0.0 && sy >= 0.0 && sx <= max_x && sy <= max_y)) return std::nullopt;
+    }
+  }
   for (int r = 0; r < kPatchSize; ++r) {
     const double dr = r - kPatchCentre;
     for (int c = 0; c < kPatchSize; ++c) {
       const double dc = c - kPatchCentre;
       const double sx = source_pos.x() + m(0, 0) * dc + m(0, 1) * dr;
       const double sy = source_pos.y() + m(1, 0) * dc + m(1, 1) * dr;
-      if (!(sx >= 0.0 && sy >= 0.0 && sx <= max_x && sy <= max_y)) return std::nullopt;
       // Bilinear; at the last row/column the weight of the missing neighbour is zero.
       const int x0 = std::min(static_cast<int>(sx), im.cols - 2);
       const int y0 = std::min(static_cast<int>(sy), im.rows - 2);
@@ -53,8 +63,9 @@ std::optional<WarpedTemplate> make_warped_template_at_level(const ImagePyramid& 
       const double fy = sy - y0;
       const std::uint8_t* p = data + static_cast<std::size_t>(y0) * stride + x0;
       const double v = (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) + fy * ((1.0 - fx) * p[stride] + fx * p[stride + 1]);
+      // Round half up (v >= 0 after the clamp): what lround gives, without the libm call.
       out.patch.pixels[static_cast<std::size_t>(r * kPatchSize + c)] =
-          static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+          static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0) + 0.5);
     }
   }
   out.patch.update_sums();

@@ -5,6 +5,7 @@
 // Responsible for: storing integer corner positions of one level sorted by row, and answering
 // "which corners lie within r pixels of a point" touching only the rows in range. Not responsible
 // for: detection (fast_detector.hpp) or scoring.
+#include <algorithm>
 #include <cmath>
 #include <span>
 #include <vector>
@@ -51,20 +52,28 @@ class LevelCorners {
   std::span<const Corner> rows(int y0, int y1) const;
 
   /// Calls f(const Corner&) for every corner with |corner - centre|^2 <= radius^2, centre and
-  /// radius in this level's pixels; visits only rows within [centre.y - radius, centre.y + radius].
+  /// radius in this level's pixels, in (y, x) order; visits only rows within
+  /// [centre.y - radius, centre.y + radius] and, in each, only the corners within
+  /// [centre.x - radius, centre.x + radius] (found by binary search: a row holds its corners
+  /// sorted by x).
   template <class F>
   void for_each_in_circle(const Vec2& centre, double radius, F&& f) const {
     if (radius < 0.0 || corners_.empty()) return;
     const double r2 = radius * radius;
-    const int y0 = static_cast<int>(std::ceil(centre.y() - radius));
-    const int y1 = static_cast<int>(std::floor(centre.y() + radius));
+    const int y0 = std::max(static_cast<int>(std::ceil(centre.y() - radius)), 0);
+    const int y1 = std::min(static_cast<int>(std::floor(centre.y() + radius)), height_ - 1);
     const double x0 = centre.x() - radius;
     const double x1 = centre.x() + radius;
-    for (const Corner& c : rows(y0, y1)) {
-      if (c.x < x0 || c.x > x1) continue;
-      const double dx = c.x - centre.x();
-      const double dy = c.y - centre.y();
-      if (dx * dx + dy * dy <= r2) f(c);
+    const Corner* data = corners_.data();
+    for (int y = y0; y <= y1; ++y) {
+      const Corner* end = data + row_begin_[static_cast<std::size_t>(y) + 1];
+      const Corner* c = std::lower_bound(data + row_begin_[static_cast<std::size_t>(y)], end, x0,
+                                         [](const Corner& k, double x) { return k.x < x; });
+      for (; c != end && c->x <= x1; ++c) {
+        const double dx = c->x - centre.x();
+        const double dy = c->y - centre.y();
+        if (dx * dx + dy * dy <= r2) f(*c);
+      }
     }
   }
 
