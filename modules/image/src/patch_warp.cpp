@@ -63,9 +63,13 @@ std::optional<WarpedTemplate> make_warped_template_at_level(const ImagePyramid& 
       const double fy = sy - y0;
       const std::uint8_t* p = data + static_cast<std::size_t>(y0) * stride + x0;
       const double v = (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) + fy * ((1.0 - fx) * p[stride] + fx * p[stride + 1]);
-      // Round half up (v >= 0 after the clamp): what lround gives, without the libm call.
+      // Round half up, exactly what lround gives for v >= 0 (after the clamp), without the libm
+      // call: truncation is floor here and v - floor(v) is exact, so no sum can round up a value
+      // just below one half (v + 0.5 would, for v = 0.5 - 2^-54).
+      const double cv = std::clamp(v, 0.0, 255.0);
+      const int whole = static_cast<int>(cv);
       out.patch.pixels[static_cast<std::size_t>(r * kPatchSize + c)] =
-          static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0) + 0.5);
+          static_cast<std::uint8_t>(whole + (cv - whole >= 0.5 ? 1 : 0));
     }
   }
   out.patch.update_sums();

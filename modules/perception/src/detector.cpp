@@ -154,13 +154,15 @@ void KMeansDetector::reset() {
   prev_ids_.clear();
   prev_version_ = 0;
   cached_ = false;
+  lloyd_unfinished_ = false;
 }
 
 std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
   const Vec3 camera_w = in.T_w_c.translation();
   const std::span<const Vec3> pts = in.points_w;
-  // An identical snapshot reuses the clustering once Lloyd has converged on it.
-  cached_ = last_.converged && same_snapshot(in, prev_points_, prev_ids_, prev_version_);
+  // An identical snapshot reuses the clustering, unless the last warm start was stopped by the
+  // per-frame step cap: then Lloyd continues on it until it converges.
+  cached_ = !lloyd_unfinished_ && same_snapshot(in, prev_points_, prev_ids_, prev_version_);
   if (cached_) return with_distances(clusters_, pts, camera_w);
 
   // The noise filter's verdicts: last frame's until it is updated below.
@@ -187,6 +189,7 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
   }
   remember(in, prev_points_, prev_ids_, prev_version_);
   clusters_.clear();
+  lloyd_unfinished_ = false;
   const std::vector<Vec3> prev_kept_points = std::move(kept_points_);
   KMeansResult prev = std::move(last_);
   last_ = {};
@@ -265,9 +268,10 @@ std::vector<Obstacle> KMeansDetector::detect(const PerceptionInput& in) {
       }
     }
     KMeansOptions options = config_.kmeans;
-    if (config_.warm_max_iterations > 0)
-      options.max_iterations = std::min(options.max_iterations, config_.warm_max_iterations);
+    const bool capped = config_.warm_max_iterations > 0 && config_.warm_max_iterations < options.max_iterations;
+    if (capped) options.max_iterations = config_.warm_max_iterations;
     last_ = kmeans_from(kept_points_, std::move(centres), options, &warm);
+    lloyd_unfinished_ = capped && !last_.converged;
   } else {
     last_ = kmeans(kept_points_, k, config_.kmeans);
   }

@@ -29,7 +29,6 @@ struct Dataset {
 
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Dataset>, Dataset, 3, uint32_t>;
 
-
 // nanoflann's leaf test is `dist < worstDist()` and its cell bounds are accumulated incrementally
 // (a few ulps of rounding). Reporting a bound slightly above the true one lets every candidate at
 // (or within rounding of) the bound reach addPoint(), which then decides exactly; this gives
@@ -187,8 +186,8 @@ void PointKdTree::radius(const Vec3& q, double radius, std::vector<Neighbour>& o
 }
 
 size_t PointKdTree::radius_count(const Vec3& q, double radius, size_t max_count, std::span<const uint8_t> mask) const {
-  if (size() == 0 || max_count == 0 || !(radius >= 0.0)) return 0;
   AEROPTAM_CHECK(mask.empty() || mask.size() == size(), "PointKdTree::radius_count: the mask needs one entry per point");
+  if (size() == 0 || max_count == 0 || !(radius >= 0.0)) return 0;
   CountSet set(radius * radius, max_count, mask);
   impl_->tree->findNeighbors(set, q.data(), SearchParams());
   return set.size();

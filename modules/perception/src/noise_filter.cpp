@@ -69,10 +69,12 @@ const std::vector<uint32_t>& NoiseFilter::update(std::span<const Vec3> points, s
     full(points, ids);
     return kept_;
   }
-  const size_t changes = cur_.changes_since_full + d.n_new + d.removed.size();
+  const size_t own_changes = d.n_new + d.removed.size();
+  const auto n_changes = static_cast<double>(cur_.changes_since_full + own_changes);
   const double limit = config_.rebuild_fraction * static_cast<double>(cur_.counted_at_full);
-  const auto n_changes = static_cast<double>(changes);
-  if (n_changes > limit && (config_.full_pass_chunk == 0 || n_changes > 2.0 * limit)) {
+  // At once: an unstaged pass that is due, or a snapshot that alone changed more than twice
+  // rebuild_fraction of the points (a new map: its verdicts should not wait for the staging).
+  if ((config_.full_pass_chunk == 0 && n_changes > limit) || static_cast<double>(own_changes) > 2.0 * limit) {
     full(points, ids);
     return kept_;
   }

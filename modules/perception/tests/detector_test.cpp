@@ -278,9 +278,25 @@ TEST(KMeansDetector, CappedWarmStartsConvergeOverFramesToLloyd) {
     EXPECT_FALSE(det.last_was_cached());
     ++frames;
   }
-  EXPECT_GT(frames, 2);
+  EXPECT_EQ(frames, lloyd.iterations);  // one Lloyd step a frame
   EXPECT_EQ(det.last_clustering().centres, lloyd.centres);
   EXPECT_EQ(det.last_clustering().assignment, lloyd.assignment);
+  det.detect(in);
+  EXPECT_TRUE(det.last_was_cached());
+}
+
+// A clustering stopped by kmeans.max_iterations (not by the per-frame cap of a warm start) is
+// final: an identical snapshot reuses it.
+TEST(KMeansDetector, AClusteringStoppedByTheIterationCapIsReused) {
+  const auto [pts, ids] = id_boxes(4, Vec3(2.0, 0.0, 0), Vec3(0.8, 0.8, 0.5), 200, 70u, 1);
+  KMeansDetectorConfig cfg;
+  cfg.warm_start = false;
+  cfg.kmeans.max_iterations = 1;
+  KMeansDetector det(cfg);
+  PerceptionInput in = input_for(pts);
+  in.point_ids = ids;
+  det.detect(in);
+  ASSERT_FALSE(det.last_clustering().converged);
   det.detect(in);
   EXPECT_TRUE(det.last_was_cached());
 }

@@ -305,13 +305,113 @@ TEST(NoiseFilter, AStagedFullPassSeesTheChangesMadeWhileItCounts) {
   EXPECT_EQ(f.kept().size(), 1200u - 16u * 4u + 16u * 4u);
 }
 
-// A change of more than twice rebuild_fraction (a new map) is counted from scratch at once.
+// Steady churn while the pass is staged: the changes since the last full pass keep growing past
+// twice rebuild_fraction before the staging ends; the staged pass still completes (it is not
+// thrown away for a pass in one update). A dense blob counted early (saturated counts, lower
+// bounds) loses most of its points after its chunk was counted: its last points must be counted
+// again exactly.
+TEST(NoiseFilter, AStagedFullPassSurvivesSteadyChurnAndRecountsSaturatedPoints) {
+  std::vector<Vec3> all;
+  for (int i = 0; i < 20; ++i) all.emplace_back(100.0 + 0.01 * i, 0.0, 0.0);  // ids 0-19: a dense blob
+  const auto rest = cloud(3000, 12);
+  all.insert(all.end(), rest.begin(), rest.end());
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.3;
+  cfg.full_pass_chunk = 250;
+  NoiseFilter f(cfg);
+  std::vector<uint64_t> ids = range(0, 1000);
+  f.update(take(all, ids).points, ids);
+  uint64_t next_id = 1000;
+  auto churn = [&](size_t n_remove, size_t n_add) {
+    // Remove the oldest non-blob points, add new ones.
+    std::vector<uint64_t> kept_ids;
+    size_t removed = 0;
+    for (uint64_t id : ids) {
+      if (id >= 20 && removed < n_remove) {
+        ++removed;
+        continue;
+      }
+      kept_ids.push_back(id);
+    }
+    ids = kept_ids;
+    for (size_t i = 0; i < n_add; ++i) ids.push_back(next_id++);
+  };
+  // 2 x 140 = 280 > 250 changes: the pass starts.
+  churn(140, 140);
+  auto s = take(all, ids);
+  f.update(s.points, s.ids);
+  ASSERT_TRUE(f.full_pass_pending());
+  int updates = 0;
+  while (f.full_pass_pending()) {
+    ASSERT_LT(updates, 10);
+    churn(70, 70);  // 140 changes an update: 280 + 4 x 140 = 840 > 2 x 250 before the switch
+    if (updates == 1) {
+      // The blob was in the first chunk (its ids come first): keep 5 of its 20 points.
+      std::erase_if(ids, [](uint64_t id) { return id < 15; });
+    }
+    s = take(all, ids);
+    const auto& kept = f.update(s.points, s.ids);
+    ++updates;
+    EXPECT_TRUE(f.last_was_incremental()) << "update " << updates;
+    ASSERT_EQ(kept, brute_kept(s.points, cfg.radius, cfg.min_neighbours)) << "update " << updates;
+  }
+  EXPECT_EQ(updates, 4);  // 1000 points of the pass, 250 counted an update
+  // The blob's last 5 points (4 neighbours each) are kept.
+  size_t blob_kept = 0;
+  for (uint32_t i : f.kept()) blob_kept += s.ids[i] < 20;
+  EXPECT_EQ(blob_kept, 5u);
+}
+
+// Whatever interrupts a staged pass (a snapshot without ids, a repeated id, reset) ends it with a
+// pass in one update.
+TEST(NoiseFilter, AStagedFullPassEndsWhenTheSnapshotCannotBeFollowed) {
+  const auto all = cloud(2000, 13);
+  NoiseFilterConfig cfg;
+  cfg.radius = 0.3;
+  cfg.full_pass_chunk = 100;
+  auto started = [&](NoiseFilter& f) {
+    f.update(take(all, range(0, 1000)).points, range(0, 1000));
+    const auto s = take(all, range(0, 1300));
+    f.update(s.points, s.ids);
+    return f.full_pass_pending();
+  };
+  {
+    NoiseFilter f(cfg);
+    ASSERT_TRUE(started(f));
+    const auto s = take(all, range(0, 1310));
+    EXPECT_EQ(f.update(s.points, {}), brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+    EXPECT_FALSE(f.last_was_incremental());
+    EXPECT_FALSE(f.full_pass_pending());
+  }
+  {
+    NoiseFilter f(cfg);
+    ASSERT_TRUE(started(f));
+    std::vector<uint64_t> ids = range(0, 1310);
+    ids.push_back(5);
+    const auto s = take(all, ids);
+    EXPECT_EQ(f.update(s.points, s.ids), brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+    EXPECT_FALSE(f.last_was_incremental());
+    EXPECT_FALSE(f.full_pass_pending());
+  }
+  {
+    NoiseFilter f(cfg);
+    ASSERT_TRUE(started(f));
+    f.reset();
+    EXPECT_FALSE(f.full_pass_pending());
+    const auto s = take(all, range(500, 1500));
+    EXPECT_EQ(f.update(s.points, s.ids), brute_kept(s.points, cfg.radius, cfg.min_neighbours));
+    EXPECT_FALSE(f.last_was_incremental());
+  }
+}
+
+// A snapshot that alone adds and removes more than twice rebuild_fraction of the points (a new
+// map) is counted from scratch at once.
 TEST(NoiseFilter, AMuchChangedSnapshotIsCountedAtOnce) {
   const auto all = cloud(2000, 5);
   NoiseFilterConfig cfg;
   NoiseFilter f(cfg);
   f.update(take(all, range(0, 1000)).points, range(0, 1000));
-  const auto s = take(all, range(600, 1700));  // 400 removed, 700 new: 110 %
+  const auto s = take(all, range(600, 1700));  // 600 removed, 700 new: 130 %
   const auto& kept = f.update(s.points, s.ids);
   EXPECT_FALSE(f.last_was_incremental());
   EXPECT_FALSE(f.full_pass_pending());

@@ -48,11 +48,13 @@
 // was clustered last frame (matched by point id, or by index when the snapshot has the same size
 // and no ids) carries its Hamerly bounds, widened by how far it moved, so that most points need no
 // distance computation. This keeps clusters, hence ids, stable. A warm start runs at most
-// warm_max_iterations Lloyd steps per frame (3; 0 = until the centres stop moving): when the map
+// warm_max_iterations Lloyd steps per frame (3; 0 = until the centres stop moving or
+// kmeans.max_iterations): when the map
 // keeps changing, full convergence is out of date one frame later, so Lloyd continues on the
 // next frames instead (each frame starts where the last one stopped); a snapshot identical to
-// the last one is clustered again until Lloyd has converged, so an unchanging map reaches the
-// result of Lloyd from those centres.
+// the last one is clustered again while a warm start was stopped by that cap, so an unchanging
+// map reaches the result of Lloyd from those centres (a run stopped by kmeans.max_iterations is
+// final and cached as before).
 // Snapshots: identical to the previous one (same map_version when given, and same points) after a
 // converged clustering: the previous clustering is reused outright, only the pose-dependent fields are recomputed. Same
 // structure (same ids, or same size without ids) with refined positions (after bundle
@@ -109,7 +111,7 @@ struct KMeansDetectorConfig {
   /// Start from last frame's centres (see the header comment); false = seed every frame.
   bool warm_start = true;
   /// Lloyd steps per frame after a warm start (Lloyd continues on the next frame); 0 = until
-  /// converged (or kmeans.max_iterations).
+  /// converged or kmeans.max_iterations.
   int warm_max_iterations = 3;
   NoiseFilterConfig noise{};
   Status validate() const;
@@ -177,6 +179,7 @@ class KMeansDetector final : public ObstacleDetector {
   std::vector<uint64_t> prev_ids_;
   uint64_t prev_version_ = 0;
   bool cached_ = false;
+  bool lloyd_unfinished_ = false;  // the last warm start stopped at warm_max_iterations
 };
 
 /// Region growing: a cluster is a connected component of the graph joining points closer than

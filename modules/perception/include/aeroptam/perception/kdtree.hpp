@@ -67,8 +67,9 @@ class PointKdTree {
   void radius(const Vec3& q, double radius, std::vector<Neighbour>& out, bool sorted = true) const;
 
   /// Number of points with |p - q| <= radius, counting stops (and returns) at max_count: a cheap
-  /// "has at least m neighbours" test. The query point itself is counted if it is in the tree.
-  /// With a mask (one entry per point), only points whose entry is non-zero are counted.
+  /// "has at least m neighbours" test. The query point itself is counted if it is in the tree
+  /// (and not masked out). With a mask (one entry per point), only points whose entry is
+  /// non-zero are counted.
   size_t radius_count(const Vec3& q, double radius, size_t max_count, std::span<const uint8_t> mask = {}) const;
 
  private:

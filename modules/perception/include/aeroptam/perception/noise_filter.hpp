@@ -20,7 +20,9 @@
 // generation's, exact for its own r and reference positions. A full pass in one update (the
 // verdicts of this snapshot from scratch) comes on the first snapshot, on one without one id per
 // point, on one where an id of the previous snapshot appears twice, when full_pass_chunk is 0,
-// and when the changes since the last full pass exceed twice rebuild_fraction (a new map).
+// and on a snapshot that alone adds and removes more than twice rebuild_fraction of the points
+// (a new map). The staged pass advances only on updates (snapshots whose points changed: a keyframe's
+// worth, a culling), not on frames where the map is unchanged or only refined.
 // Invariant: after every update, a point is kept iff at least min_neighbours other live points lie
 // within r of its reference position, exactly what a full pass over the reference positions with
 // the same r gives (tested against brute force). Counts: one radius query per added or removed
