@@ -10,7 +10,9 @@
 //   BM_TrackSequence/sim_survey_640x480: simulated meeting-room survey, 240 frames, 640x480
 //   BM_TrackSequence/sim_survey_640x360: the same at the AR.Drone's 640x360
 // Counters: median_ms, p95_ms, max_ms of the per-frame times (manual time = their sum per pass),
-// tracked = fraction of frames with a pose.
+// tracked = fraction of frames with a pose; tracked_median_ms / tracked_p95_ms over the frames
+// with a pose only, init_median_ms over the frames before the map exists (initialising: the
+// KLT trails and two-view attempts, a different cost).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -70,7 +72,7 @@ void run(benchmark::State& state, const Loaded& seq) {
     state.SkipWithError(seq.error.empty() ? "no frames" : seq.error.c_str());
     return;
   }
-  std::vector<double> ms;
+  std::vector<double> ms, ms_tracked, ms_init;
   int tracked = 0, frames = 0;
   for (auto _ : state) {
     system::SystemConfig cfg;
@@ -84,17 +86,25 @@ void run(benchmark::State& state, const Loaded& seq) {
       const double d = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       total += d;
       ms.push_back(d);
+      if (r.T_c_w) ms_tracked.push_back(d);
+      if (r.status == tracking::TrackingStatus::kInitialising) ms_init.push_back(d);
       tracked += r.T_c_w ? 1 : 0;
       ++frames;
     }
     (*sys)->finish();
     state.SetIterationTime(total / 1000.0);
   }
-  std::sort(ms.begin(), ms.end());
-  auto q = [&](double p) { return ms[static_cast<size_t>(p * static_cast<double>(ms.size() - 1))]; };
-  state.counters["median_ms"] = q(0.5);
-  state.counters["p95_ms"] = q(0.95);
-  state.counters["max_ms"] = ms.back();
+  auto q = [](std::vector<double>& v, double p) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(p * static_cast<double>(v.size() - 1))];
+  };
+  state.counters["median_ms"] = q(ms, 0.5);
+  state.counters["p95_ms"] = q(ms, 0.95);
+  state.counters["max_ms"] = q(ms, 1.0);
+  state.counters["tracked_median_ms"] = q(ms_tracked, 0.5);
+  state.counters["tracked_p95_ms"] = q(ms_tracked, 0.95);
+  state.counters["init_median_ms"] = q(ms_init, 0.5);
   state.counters["tracked"] = static_cast<double>(tracked) / std::max(frames, 1);
   state.SetItemsProcessed(frames);
 }
