@@ -45,6 +45,24 @@ void LevelCorners::finish_rows() {
     while (v < corners_.size() && corners_[v].y < y) ++v;
     row_begin_[static_cast<std::size_t>(y)] = static_cast<int>(v);
   }
+  // Column blocks of every row (see for_each_in_circle): count the corners of each (row, block),
+  // then a prefix sum per row turns the counts into offsets (no data-dependent branches).
+  int max_x = -1;
+  for (const Corner& c : corners_) max_x = std::max(max_x, c.x);
+  blocks_ = max_x < 0 ? 0 : max_x / kBlockWidth + 1;
+  const auto stride = static_cast<std::size_t>(blocks_ + 1);
+  block_begin_.assign(static_cast<std::size_t>(height_) * stride, 0);
+  for (const Corner& c : corners_) {
+    // Corners with x < 0 count in block 0 (it starts at the row's start).
+    const int blk = std::max(c.x, 0) / kBlockWidth;
+    ++block_begin_[static_cast<std::size_t>(c.y) * stride + static_cast<std::size_t>(blk) + 1];
+  }
+  for (int y = 0; y < height_; ++y) {
+    AEROPTAM_CHECK(row_begin_[static_cast<std::size_t>(y) + 1] - row_begin_[static_cast<std::size_t>(y)] <= UINT16_MAX,
+                   "more corners in a row than a LevelCorners block index holds");
+    std::uint16_t* out = block_begin_.data() + static_cast<std::size_t>(y) * stride;
+    for (std::size_t k = 1; k < stride; ++k) out[k] = static_cast<std::uint16_t>(out[k] + out[k - 1]);
+  }
 }
 
 int LevelCorners::row_begin(int row) const {

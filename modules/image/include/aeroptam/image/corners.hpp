@@ -7,6 +7,7 @@
 // for: detection (fast_detector.hpp) or scoring.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -54,8 +55,9 @@ class LevelCorners {
   /// Calls f(const Corner&) for every corner with |corner - centre|^2 <= radius^2, centre and
   /// radius in this level's pixels, in (y, x) order; visits only rows within
   /// [centre.y - radius, centre.y + radius] and, in each, only the corners within
-  /// [centre.x - radius, centre.x + radius] (found by binary search: a row holds its corners
-  /// sorted by x).
+  /// [centre.x - radius, centre.x + radius]: the row's block index gives the first corner of the
+  /// kBlockWidth-pixel column block holding centre.x - radius (PTAM scans the whole row; a
+  /// binary search per row cost more than the patch comparisons on real images).
   template <class F>
   void for_each_in_circle(const Vec2& centre, double radius, F&& f) const {
     if (radius < 0.0 || corners_.empty()) return;
@@ -64,11 +66,14 @@ class LevelCorners {
     const int y1 = std::min(static_cast<int>(std::floor(centre.y() + radius)), height_ - 1);
     const double x0 = centre.x() - radius;
     const double x1 = centre.x() + radius;
+    // Corners of a row in blocks before `block` have x < block * kBlockWidth <= x0.
+    const int block = x0 > 0.0 ? std::min(static_cast<int>(x0) / kBlockWidth, blocks_) : 0;
     const Corner* data = corners_.data();
     for (int y = y0; y <= y1; ++y) {
-      const Corner* end = data + row_begin_[static_cast<std::size_t>(y) + 1];
-      const Corner* c = std::lower_bound(data + row_begin_[static_cast<std::size_t>(y)], end, x0,
-                                         [](const Corner& k, double x) { return k.x < x; });
+      const auto row = static_cast<std::size_t>(y);
+      const Corner* end = data + row_begin_[row + 1];
+      const Corner* c = data + row_begin_[row] + block_begin_[row * static_cast<std::size_t>(blocks_ + 1) + block];
+      while (c != end && c->x < x0) ++c;
       for (; c != end && c->x <= x1; ++c) {
         const double dx = c->x - centre.x();
         const double dy = c->y - centre.y();
@@ -82,8 +87,14 @@ class LevelCorners {
   void in_circle(const Vec2& centre, double radius, std::vector<Corner>& out) const;
 
  private:
+  static constexpr int kBlockWidth = 16;
+
   std::vector<Corner> corners_;
   std::vector<int> row_begin_;  // size height_ + 1
+  // Per row, per column block b = 0..blocks_ (x in [b, b + 1) * kBlockWidth; block blocks_ is the
+  // row's end): the offset from row_begin_ of the row's first corner with x >= b * kBlockWidth.
+  std::vector<std::uint16_t> block_begin_;
+  int blocks_ = 0;  // column blocks holding corners: max x / kBlockWidth + 1
   int height_ = 0;
 };
 
