@@ -50,19 +50,34 @@ std::optional<WarpedTemplate> make_warped_template_at_level(const ImagePyramid& 
       if (!(sx >= 0.0 && sy >= 0.0 && sx <= max_x && sy <= max_y)) return std::nullopt;
     }
   }
+  // Row by row in separate passes over the 8 columns (positions, cells, then the bilinear mix),
+  // so that the compiler can vectorise all but the pixel loads; every value is computed by the
+  // same operations in the same order as one pixel at a time.
   for (int r = 0; r < kPatchSize; ++r) {
     const double dr = r - kPatchCentre;
+    double fx[kPatchSize], fy[kPatchSize];
+    int x0[kPatchSize], y0[kPatchSize];
     for (int c = 0; c < kPatchSize; ++c) {
       const double dc = c - kPatchCentre;
       const double sx = source_pos.x() + m(0, 0) * dc + m(0, 1) * dr;
       const double sy = source_pos.y() + m(1, 0) * dc + m(1, 1) * dr;
       // Bilinear; at the last row/column the weight of the missing neighbour is zero.
-      const int x0 = std::min(static_cast<int>(sx), im.cols - 2);
-      const int y0 = std::min(static_cast<int>(sy), im.rows - 2);
-      const double fx = sx - x0;
-      const double fy = sy - y0;
-      const std::uint8_t* p = data + static_cast<std::size_t>(y0) * stride + x0;
-      const double v = (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) + fy * ((1.0 - fx) * p[stride] + fx * p[stride + 1]);
+      x0[c] = std::min(static_cast<int>(sx), im.cols - 2);
+      y0[c] = std::min(static_cast<int>(sy), im.rows - 2);
+      fx[c] = sx - x0[c];
+      fy[c] = sy - y0[c];
+    }
+    double p00[kPatchSize], p10[kPatchSize], p01[kPatchSize], p11[kPatchSize];
+    for (int c = 0; c < kPatchSize; ++c) {
+      const std::uint8_t* p = data + static_cast<std::size_t>(y0[c]) * stride + x0[c];
+      p00[c] = p[0];
+      p10[c] = p[1];
+      p01[c] = p[stride];
+      p11[c] = p[stride + 1];
+    }
+    for (int c = 0; c < kPatchSize; ++c) {
+      const double v = (1.0 - fy[c]) * ((1.0 - fx[c]) * p00[c] + fx[c] * p10[c]) +
+                       fy[c] * ((1.0 - fx[c]) * p01[c] + fx[c] * p11[c]);
       // Round half up, exactly what lround gives for v >= 0 (after the clamp), without the libm
       // call: truncation is floor here and v - floor(v) is exact, so no sum can round up a value
       // just below one half (v + 0.5 would, for v = 0.5 - 2^-54).

@@ -41,17 +41,25 @@ SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, 
   std::array<float, kInnerPixels> gx{};
   std::array<float, kInnerPixels> gy{};
   std::array<float, kInnerPixels> tv{};
-  Mat3 h = Mat3::Zero();
+  // H = sum of j j^T with j = (gx, gy, 1), accumulated element by element in pixel order.
+  double hxx = 0.0, hxy = 0.0, hxb = 0.0, hyy = 0.0, hyb = 0.0, hbb = 0.0;
   for (int r = 1; r < kPatchSize - 1; ++r) {
     for (int c = 1; c < kPatchSize - 1; ++c) {
       const auto i = static_cast<std::size_t>((r - 1) * kInner + (c - 1));
       gx[i] = 0.5F * (static_cast<float>(t.at(c + 1, r)) - static_cast<float>(t.at(c - 1, r)));
       gy[i] = 0.5F * (static_cast<float>(t.at(c, r + 1)) - static_cast<float>(t.at(c, r - 1)));
       tv[i] = t.at(c, r);
-      const Vec3 j(gx[i], gy[i], 1.0);
-      h += j * j.transpose();
+      const double jx = gx[i], jy = gy[i];
+      hxx += jx * jx;
+      hxy += jx * jy;
+      hxb += jx * 1.0;
+      hyy += jy * jy;
+      hyb += jy * 1.0;
+      hbb += 1.0 * 1.0;
     }
   }
+  Mat3 h;
+  h << hxx, hxy, hxb, hxy, hyy, hyb, hxb, hyb, hbb;
   const Eigen::LDLT<Mat3> ldlt(h);
   // A flat or one-dimensional template cannot be localised in both directions.
   SubPixOutcome out;
