@@ -13,15 +13,19 @@ bool corner_less(const Corner& a, const Corner& b) { return a.y != b.y ? a.y < b
 
 void LevelCorners::assign(std::vector<Corner> corners, int height) {
   AEROPTAM_CHECK(height >= 0, "LevelCorners height must be >= 0");
-  if (!std::is_sorted(corners.begin(), corners.end(), corner_less)) {
-    std::sort(corners.begin(), corners.end(), corner_less);
-  }
-  if (!corners.empty()) {
-    AEROPTAM_CHECK(corners.front().y >= 0 && corners.back().y < height,
-                   "corner row outside [0, " + std::to_string(height) + ")");
-  }
   corners_ = std::move(corners);
   height_ = height;
+  finish_filled();
+}
+
+void LevelCorners::finish_filled() {
+  if (!std::is_sorted(corners_.begin(), corners_.end(), corner_less)) {
+    std::sort(corners_.begin(), corners_.end(), corner_less);
+  }
+  if (!corners_.empty()) {
+    AEROPTAM_CHECK(corners_.front().y >= 0 && corners_.back().y < height_,
+                   "corner row outside [0, " + std::to_string(height_) + ")");
+  }
   finish_rows();
 }
 

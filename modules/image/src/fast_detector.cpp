@@ -61,28 +61,12 @@ FastDetector::FastDetector(FastConfig config, std::unique_ptr<ThresholdPolicy> p
 
 void FastDetector::detect_level(const cv::Mat& image, int threshold, LevelCorners& out) {
   run_fast(image, threshold, /*nonmax=*/false, keypoints_);
-  out.reset(image.rows);
-  // cv::FAST emits corners row by row, left to right; keypoint coordinates are integers.
-  bool sorted = true;
-  for (const cv::KeyPoint& k : keypoints_) {
-    const Corner c{static_cast<int>(k.pt.x), static_cast<int>(k.pt.y)};
-    if (!out.empty()) {
-      const Corner& b = out.corners().back();
-      if (c.y < b.y || (c.y == b.y && c.x < b.x)) {
-        sorted = false;
-        break;
-      }
-    }
-    out.push_back(c);
-  }
-  if (!sorted) {  // not expected from OpenCV, but keep the invariant whatever its internals do
-    std::vector<Corner> all;
-    all.reserve(keypoints_.size());
-    for (const cv::KeyPoint& k : keypoints_) all.push_back({static_cast<int>(k.pt.x), static_cast<int>(k.pt.y)});
-    out.assign(std::move(all), image.rows);
-    return;
-  }
-  out.finish_rows();
+  // cv::FAST emits corners row by row, left to right (fill() sorts them if not); keypoint
+  // coordinates are integers.
+  out.fill(image.rows, [&](std::vector<Corner>& corners) {
+    corners.reserve(keypoints_.size());
+    for (const cv::KeyPoint& k : keypoints_) corners.push_back({static_cast<int>(k.pt.x), static_cast<int>(k.pt.y)});
+  });
 }
 
 LevelCounts FastDetector::detect(const ImagePyramid& pyramid, FrameCorners& out, bool is_keyframe_candidate) {

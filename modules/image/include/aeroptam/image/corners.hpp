@@ -40,6 +40,15 @@ class LevelCorners {
   void push_back(Corner c);
   /// Builds the row index after a sequence of push_back() calls.
   void finish_rows();
+  /// Replaces the contents with the corners fill(std::vector<Corner>&) appends to the (cleared)
+  /// storage, for an image of `height` rows: as assign() (any order, sorted here; rows checked)
+  /// without a second vector or a check per corner.
+  template <class Fill>
+  void fill(int height, Fill&& fill) {
+    reset(height);
+    fill(corners_);
+    finish_filled();
+  }
 
   std::span<const Corner> corners() const { return corners_; }
   std::size_t size() const { return corners_.size(); }
@@ -88,6 +97,8 @@ class LevelCorners {
 
  private:
   static constexpr int kBlockWidth = 16;
+
+  void finish_filled();
 
   std::vector<Corner> corners_;
   std::vector<int> row_begin_;  // size height_ + 1
