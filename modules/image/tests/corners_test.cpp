@@ -82,6 +82,28 @@ TEST(LevelCorners, PushBackBuildsTheSameIndexAsAssign) {
   for (const Corner& c : a.corners()) b.push_back(c);
   b.finish_rows();
   for (int y = 0; y <= 48; ++y) ASSERT_EQ(a.row_begin(y), b.row_begin(y));
+  // fill() (unsorted corners appended to the storage) gives the same corners and queries.
+  LevelCorners c;
+  c.fill(48, [&](std::vector<Corner>& out) { out = v; });
+  EXPECT_TRUE(std::equal(a.corners().begin(), a.corners().end(), c.corners().begin(), c.corners().end()));
+  std::vector<Corner> ga, gc;
+  for (int i = 0; i < 50; ++i) {
+    const Vec2 q(1.3 * i, 0.9 * i);
+    a.in_circle(q, 6.0, ga);
+    c.in_circle(q, 6.0, gc);
+    ASSERT_EQ(ga, gc);
+  }
+}
+
+// Corners at x < 0 (assign() accepts any column) are found like the others.
+TEST(LevelCorners, InCircleFindsCornersAtNegativeColumns) {
+  LevelCorners lc;
+  lc.assign({{-5, 3}, {-1, 3}, {2, 3}, {40, 3}, {-3, 4}}, 10);
+  std::vector<Corner> got;
+  lc.in_circle(Vec2(-2.0, 3.0), 3.5, got);
+  EXPECT_EQ(got, (std::vector<Corner>{{-5, 3}, {-1, 3}, {-3, 4}}));
+  lc.in_circle(Vec2(38.0, 3.0), 3.0, got);
+  EXPECT_EQ(got, (std::vector<Corner>{{40, 3}}));
 }
 
 }  // namespace
