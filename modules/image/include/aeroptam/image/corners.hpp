@@ -1,10 +1,12 @@
 #pragma once
 // Corner lists of one pyramid level with a row index for radius queries (PTAM's Level::vCorners
-// and vCornerRowLUT).
+// and vCornerRowLUT) and, per row, an index of 16-pixel column blocks.
 //
 // Responsible for: storing integer corner positions of one level sorted by row, and answering
-// "which corners lie within r pixels of a point" touching only the rows in range. Not responsible
-// for: detection (fast_detector.hpp) or scoring.
+// "which corners lie within r pixels of a point" touching only the rows in range and, in each,
+// only the corners from the block holding the circle's left edge on (a search at level 0 of a
+// real 640x480 image otherwise scans some 20 corners per row for one or two in range). Not
+// responsible for: detection (fast_detector.hpp) or scoring.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
