@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 #include <Eigen/LU>
 
@@ -39,14 +40,17 @@ std::optional<WarpedTemplate> make_warped_template_at_level(const ImagePyramid& 
   const double max_y = im.rows - 1;
   const std::size_t stride = im.step[0];
   const std::uint8_t* data = im.ptr<std::uint8_t>(0);
+  // Source position of template pixel (c, r).
+  auto sample = [&](int c, int r) {
+    const double dr = r - kPatchCentre;
+    const double dc = c - kPatchCentre;
+    return std::pair{source_pos.x() + m(0, 0) * dc + m(0, 1) * dr, source_pos.y() + m(1, 0) * dc + m(1, 1) * dr};
+  };
   // The sample positions are affine in (c, r): the extremes are at the patch's four corners, so
   // the patch is inside the image iff those four are (NaN fails the test too).
   for (const int r : {0, kPatchSize - 1}) {
     for (const int c : {0, kPatchSize - 1}) {
-      const double dr = r - kPatchCentre;
-      const double dc = c - kPatchCentre;
-      const double sx = source_pos.x() + m(0, 0) * dc + m(0, 1) * dr;
-      const double sy = source_pos.y() + m(1, 0) * dc + m(1, 1) * dr;
+      const auto [sx, sy] = sample(c, r);
       if (!(sx >= 0.0 && sy >= 0.0 && sx <= max_x && sy <= max_y)) return std::nullopt;
     }
   }
@@ -54,13 +58,10 @@ std::optional<WarpedTemplate> make_warped_template_at_level(const ImagePyramid& 
   // so that the compiler can vectorise all but the pixel loads; every value is computed by the
   // same operations in the same order as one pixel at a time.
   for (int r = 0; r < kPatchSize; ++r) {
-    const double dr = r - kPatchCentre;
     double fx[kPatchSize], fy[kPatchSize];
     int x0[kPatchSize], y0[kPatchSize];
     for (int c = 0; c < kPatchSize; ++c) {
-      const double dc = c - kPatchCentre;
-      const double sx = source_pos.x() + m(0, 0) * dc + m(0, 1) * dr;
-      const double sy = source_pos.y() + m(1, 0) * dc + m(1, 1) * dr;
+      const auto [sx, sy] = sample(c, r);
       // Bilinear; at the last row/column the weight of the missing neighbour is zero.
       x0[c] = std::min(static_cast<int>(sx), im.cols - 2);
       y0[c] = std::min(static_cast<int>(sy), im.rows - 2);

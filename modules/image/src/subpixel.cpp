@@ -42,7 +42,7 @@ SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, 
   std::array<float, kInnerPixels> gy{};
   std::array<float, kInnerPixels> tv{};
   // H = sum of j j^T with j = (gx, gy, 1), accumulated element by element in pixel order.
-  double hxx = 0.0, hxy = 0.0, hxb = 0.0, hyy = 0.0, hyb = 0.0, hbb = 0.0;
+  double hxx = 0.0, hxy = 0.0, hxb = 0.0, hyy = 0.0, hyb = 0.0;
   for (int r = 1; r < kPatchSize - 1; ++r) {
     for (int c = 1; c < kPatchSize - 1; ++c) {
       const auto i = static_cast<std::size_t>((r - 1) * kInner + (c - 1));
@@ -52,14 +52,13 @@ SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, 
       const double jx = gx[i], jy = gy[i];
       hxx += jx * jx;
       hxy += jx * jy;
-      hxb += jx * 1.0;
+      hxb += jx;
       hyy += jy * jy;
-      hyb += jy * 1.0;
-      hbb += 1.0 * 1.0;
+      hyb += jy;
     }
   }
   Mat3 h;
-  h << hxx, hxy, hxb, hxy, hyy, hyb, hxb, hyb, hbb;
+  h << hxx, hxy, hxb, hxy, hyy, hyb, hxb, hyb, static_cast<double>(kInnerPixels);
   const Eigen::LDLT<Mat3> ldlt(h);
   // A flat or one-dimensional template cannot be localised in both directions.
   SubPixOutcome out;

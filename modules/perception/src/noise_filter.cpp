@@ -79,11 +79,10 @@ const std::vector<uint32_t>& NoiseFilter::update(std::span<const Vec3> points, s
     return kept_;
   }
   if (next_.started) {
+    // next_ took the same snapshots as cur_ since it began, and its slots are one to one with
+    // them: a snapshot cur_ can follow, it can follow too.
     Diff dn;
-    if (!diff(next_, old_index, dn)) {
-      full(points, ids);
-      return kept_;
-    }
+    AEROPTAM_CHECK(diff(next_, old_index, dn), "noise filter: the staged generation lost track of the point ids");
     apply(next_, points, ids, dn);
     count_some(next_, static_cast<size_t>(config_.full_pass_chunk));
   }

@@ -55,8 +55,8 @@
 // the last one is clustered again while a warm start was stopped by that cap, so an unchanging
 // map reaches the result of Lloyd from those centres (a run stopped by kmeans.max_iterations is
 // final and cached as before).
-// Snapshots: identical to the previous one (same map_version when given, and same points) after a
-// converged clustering: the previous clustering is reused outright, only the pose-dependent fields are recomputed. Same
+// Snapshots: identical to the previous one (same map_version when given, and same points), unless
+// the last warm start was stopped by the per-frame cap: the previous clustering is reused outright, only the pose-dependent fields are recomputed. Same
 // structure (same ids, or same size without ids) with refined positions (after bundle
 // adjustment): the noise verdicts are kept (refinement moves points by far less than r) and only
 // K-means runs (warm). Changed structure (points added or removed): noise filter and warm K-means.
