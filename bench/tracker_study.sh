@@ -14,7 +14,8 @@
 # refinement ran away are left out of the pose unless the frame is not GOOD without them);
 # rotation (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction);
 # both; energy-gate (`tracker.max_zmssd_per_energy: 0.7`: a match must also score below 0.7 x
-# the template's energy). Each with `tracker.seed` 1, 2, 3, `aeroptam run --deterministic`, then
+# the template's energy); occlusion (`tracker.occlusion_depth_ratio: 0.75`: searched points behind
+# a nearer inlier do not count against the tracking quality). Each with `tracker.seed` 1, 2, 3, `aeroptam run --deterministic`, then
 # `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
 #
 # Writes OUT_DIR/tracker_study.md (per sequence: median frames with a pose and median ATE in % of the
@@ -45,7 +46,8 @@ for clip in tum_fr1_xyz_37 tum_fr2_desk_20 crazyflie_fpv_office_147 crazyflie_fp
   if [[ -f "$data/$clip/groundtruth.txt" ]]; then seqs+=("$data/$clip"); else echo "tracker_study: $data/$clip missing, skipped" >&2; fi
 done
 
-configs=(default drop-diverged rotation both energy-gate)
+# CONFIGS (space-separated) runs a subset, e.g. CONFIGS="default occlusion".
+read -r -a configs <<< "${CONFIGS:-default drop-diverged rotation both energy-gate occlusion}"
 manifest="$out/manifest.tsv"
 jobs="$out/jobs.tsv"
 : > "$manifest"
@@ -58,6 +60,8 @@ for c in "${configs[@]}"; do
       [[ $c == drop-diverged || $c == both ]] && echo "  drop_diverged: true"
       [[ $c == rotation || $c == both ]] && echo "  rotation_estimator: true"
       [[ $c == energy-gate ]] && echo "  max_zmssd_per_energy: 0.7"
+      [[ $c == occlusion ]] && echo "  occlusion_depth_ratio: 0.75"
+      [[ $c == new-map ]] && echo "  new_map_after_lost_s: 1"
     } > "$out/${c}_s$seed.yaml"
   done
 done
@@ -84,10 +88,10 @@ export -f one_run
 echo "tracker_study: $(wc -l < "$jobs") runs, ${JOBS:-2} at a time" >&2
 tr '\t' '\n' < "$jobs" | xargs -d '\n' -n 3 -P "${JOBS:-2}" bash -c 'one_run "$@"' _
 
-python3 - "$manifest" "$out" <<'PY'
+python3 - "$manifest" "$out" "${configs[@]}" <<'PY'
 import json, os, statistics, sys
 manifest, out = sys.argv[1], sys.argv[2]
-configs = ["default", "drop-diverged", "rotation", "both", "energy-gate"]
+configs = sys.argv[3:]
 runs = {}
 order = []
 for line in open(manifest):

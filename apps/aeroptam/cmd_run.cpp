@@ -73,13 +73,14 @@ int fail(const std::string& msg) {
 }
 
 
-// Writes the map as a PLY point cloud with each point's source pyramid level.
-Status write_map(const std::filesystem::path& path, const map::MapSnapshot& snap) {
+// Writes the map as a PLY point cloud with each point's source pyramid level, in the first map's
+// frame (S_w0_w: the map's frame in it; identity unless the tracker started a new map).
+Status write_map(const std::filesystem::path& path, const map::MapSnapshot& snap, const Sim3& S_w0_w) {
   io::PointCloud cloud;
   io::PointCloud::Property level{"level", true, {}};
   io::PointCloud::Property kf{"source_keyframe", true, {}};
   for (const auto& p : snap.points) {
-    cloud.xyz.push_back(p.p_w);
+    cloud.xyz.push_back(S_w0_w * p.p_w);
     level.values.push_back(p.source_level);
     kf.values.push_back(p.source_kf);
   }
@@ -87,10 +88,10 @@ Status write_map(const std::filesystem::path& path, const map::MapSnapshot& snap
   return io::write_ply(path, cloud);
 }
 
-Status write_keyframes(const std::filesystem::path& path, const map::MapSnapshot& snap) {
+Status write_keyframes(const std::filesystem::path& path, const map::MapSnapshot& snap, const Sim3& S_w0_w) {
   std::string text = "# keyframes: id t tx ty tz qx qy qz qw (camera-to-world T_w_c, map units)\n";
   for (const auto& kf : snap.keyframes) {
-    const SE3 T = kf.T_c_w.inverse();
+    const SE3 T = S_w0_w.transform_pose(kf.T_c_w.inverse());
     const auto& q = T.so3().quaternion();
     text += fmt::format("{} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f}\n", kf.id, kf.features->t,
                         T.translation().x(), T.translation().y(), T.translation().z(), q.x(), q.y(), q.z(), q.w());
@@ -174,7 +175,7 @@ int run(const RunArgs& a) {
   auto traj = io::TumTrajectoryWriter::open(out / "trajectory.txt");
   if (!traj) return fail(traj.error().message);
   std::vector<std::string> cols = {"frame", "t", "status", "tracking_ms", "inliers", "keyframes", "map_points",
-                                   "coarse", "keyframe_proposed", "relocalised"};
+                                   "coarse", "keyframe_proposed", "relocalised", "map"};
   for (int l = 0; l < map::kLevels; ++l) {
     cols.push_back(fmt::format("attempted_{}", l));
     cols.push_back(fmt::format("found_{}", l));
@@ -275,12 +276,14 @@ int run(const RunArgs& a) {
       }
       rep.frames.push_back(std::move(row));
     }
-    // One pose out: into the estimate (the report's alignment) and trajectory.txt. The poses of
-    // the initialisation's earlier frames come first: no pose was written before them.
+    // One pose out: into the estimate (the report's alignment) and trajectory.txt, in the first
+    // map's frame. The poses of the initialisation's earlier frames come first: no pose was
+    // written before them.
     Status pose_written;
     auto write_pose = [&](double t, const SE3& T_c_w) {
-      estimate.push_back({t, T_c_w.inverse()});
-      pose_written = (*traj)->on_pose(t, T_c_w.inverse());
+      const SE3 T_w0_c = r.S_w0_w.transform_pose(T_c_w.inverse());
+      estimate.push_back({t, T_w0_c});
+      pose_written = (*traj)->on_pose(t, T_w0_c);
       return pose_written.ok();
     };
     for (const auto& [t_b, T_c_w_b] : r.backfilled) {
@@ -312,7 +315,8 @@ int run(const RunArgs& a) {
     std::vector<io::CsvValue> row = {static_cast<int64_t>(frame.index), frame.t_s, std::string(tracking::to_string(r.status)), ms,
                                      static_cast<int64_t>(r.inliers), static_cast<int64_t>(snap->keyframes.size()),
                                      static_cast<int64_t>(snap->points.size()), static_cast<int64_t>(r.coarse_stage),
-                                     static_cast<int64_t>(r.keyframe_proposed), static_cast<int64_t>(r.relocalised)};
+                                     static_cast<int64_t>(r.keyframe_proposed), static_cast<int64_t>(r.relocalised),
+                                     static_cast<int64_t>(r.map_id)};
     for (size_t l = 0; l < map::kLevels; ++l) {
       row.emplace_back(static_cast<int64_t>(r.attempted[l]));
       row.emplace_back(static_cast<int64_t>(r.found[l]));
@@ -336,8 +340,8 @@ int run(const RunArgs& a) {
   for (const auto& ev : (*sys)->finish()) write_warning(ev);
   const auto snap = (*sys)->map_snapshot();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (auto st = write_map(out / "map.ply", *snap); !st && error.empty()) error = st.error().message;
-  if (auto st = write_keyframes(out / "keyframes.txt", *snap); !st && error.empty()) error = st.error().message;
+  if (auto st = write_map(out / "map.ply", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
+  if (auto st = write_keyframes(out / "keyframes.txt", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   const auto stats = (*sys)->mapper_stats();
   nlohmann::json skipped_json = nlohmann::json::array();
   for (const auto& s : source.skipped()) skipped_json.push_back({{"index", s.index}, {"name", s.name}, {"reason", s.reason}});
@@ -352,6 +356,7 @@ int run(const RunArgs& a) {
       {"keyframes", snap->keyframes.size()},
       {"map_points", snap->points.size()},
       {"relocalisations", (*sys)->relocalisations()},
+      {"maps", (*sys)->maps()},
       {"warnings", warnings_started},
       {"tracking_ms", {{"median", eval::percentile(tracking_ms, 0.5)}, {"p95", eval::percentile(tracking_ms, 0.95)},
                        {"max", tracking_ms.empty() ? 0.0 : *std::max_element(tracking_ms.begin(), tracking_ms.end())}}},

@@ -68,7 +68,7 @@ RunResult run_system(const std::filesystem::path& seq, const system::SystemConfi
     }
     const auto& r = out.results.emplace_back((*sys)->process((*f)->grey, (*f)->t_s));
     if (r.T_c_w) {
-      const SE3 T_w_c = r.T_c_w->inverse();
+      const SE3 T_w_c = r.S_w0_w.transform_pose(r.T_c_w->inverse());
       out.poses.push_back({(*f)->t_s, T_w_c});
       if (out.first_tracked < 0) out.first_tracked = out.frames;
       const auto& q = T_w_c.so3().quaternion();
@@ -278,6 +278,34 @@ TEST(SystemSim, RecoversWithinTenFramesAfterOneSecondOfBlackFrames) {
   ASSERT_GE(back, 210);
   EXPECT_LE(back, 220);
   EXPECT_GE((*sys)->relocalisations(), 1);
+}
+
+TEST(SystemSim, RelocalisesIntoTheOldMapWhileSeekingANewOneAfterALongBlackout) {
+  // Frames 180..239 (6 s to 8 s) are black: after 1 s lost the tracker seeks a new map, but the
+  // view returns to the mapped room, so relocalisation into the old map wins and the old map stays.
+  const auto seq = simulated("survey", 330, {{6.0, 2.0}});
+  auto input = io::open_input(seq.string(), std::nullopt);
+  ASSERT_TRUE(input.ok());
+  auto sys = system::System::create(input->calibration->camera, deterministic_config());
+  ASSERT_TRUE(sys.ok());
+  std::vector<tracking::FrameResult> results;
+  while (true) {
+    auto f = input->source->next();
+    ASSERT_TRUE(f.ok());
+    if (!f->has_value()) break;
+    results.push_back((*sys)->process((*f)->grey, (*f)->t_s));
+  }
+  ASSERT_EQ(results.size(), 330u);
+  int asked = -1;
+  for (int i = 180; i < 240 && asked < 0; ++i) asked = results[static_cast<size_t>(i)].new_map ? i : -1;
+  EXPECT_GE(asked, 200) << "a new map is sought after about 1 s lost";
+  int back = -1;
+  for (int i = 240; i < 330 && back < 0; ++i) back = results[static_cast<size_t>(i)].T_c_w ? i : -1;
+  ASSERT_GE(back, 240);
+  EXPECT_LE(back, 250);
+  EXPECT_TRUE(results[static_cast<size_t>(back)].relocalised);
+  EXPECT_EQ((*sys)->maps(), 1);
+  EXPECT_EQ(results.back().map_id, 0);
 }
 
 // Issue 5: the dim meeting room (the paper's setting), first 8 s of the approach to the chairs.

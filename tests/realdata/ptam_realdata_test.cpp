@@ -15,6 +15,7 @@ struct Run {
   std::string last_message;
   int relocalisations = 0;
   int backfilled = 0;
+  int maps = 1;
 };
 
 Run run_sequence(const std::filesystem::path& dir) {
@@ -32,14 +33,16 @@ Run run_sequence(const std::filesystem::path& dir) {
     if (!f.ok() || !f->has_value()) break;
     const auto r = (*sys)->process((*f)->grey, (*f)->t_s);
     // The initialisation's earlier frames are posed when the map exists (written before).
-    for (const auto& [t, T_c_w] : r.backfilled) out.poses.push_back({t, T_c_w.inverse()});
+    // Poses in the first map's frame (a later map is joined to it: tracker.new_map_after_lost_s).
+    for (const auto& [t, T_c_w] : r.backfilled) out.poses.push_back({t, r.S_w0_w.transform_pose(T_c_w.inverse())});
     out.backfilled += static_cast<int>(r.backfilled.size());
-    if (r.T_c_w) out.poses.push_back({(*f)->t_s, r.T_c_w->inverse()});
+    if (r.T_c_w) out.poses.push_back({(*f)->t_s, r.S_w0_w.transform_pose(r.T_c_w->inverse())});
     if (!r.message.empty()) out.last_message = r.message;
     ++out.frames;
   }
   (*sys)->finish();
   out.relocalisations = (*sys)->relocalisations();
+  out.maps = (*sys)->maps();
   return out;
 }
 
@@ -98,6 +101,19 @@ TEST(PtamRealData, CrazyflieOfficeTracksMostOfTheCarriedFlight) {
   EXPECT_EQ(run.frames, 147);
   // PTAM's code: 78 of 147. Target >= 120; measured 146 (9 of them posed before initialisation).
   EXPECT_GE(run.poses.size(), 120u);
+}
+
+TEST(PtamRealData, CrazyflieHallwayStartsANewMapAfterTheTurnAndJoinsIt) {
+  AEROPTAM_REQUIRE_SEQUENCE(dir, "crazyflie_fpv_hallway_91");
+  const auto run = run_sequence(dir);
+  EXPECT_EQ(run.frames, 91);
+  // PTAM's code: 49 of 91, ATE 1.33 m against the drone's onboard estimate. The map is lost in the
+  // left turn at frame 47 and nothing of it is seen again: a new map is started after 1 s lost and
+  // joined to the old one. Measured 81 frames with a pose (46 before), ATE 0.38 m over 8.8 m.
+  EXPECT_GE(run.poses.size(), 80u);
+  EXPECT_EQ(run.maps, 2);
+  const auto e = errors_against_gt(dir, run);
+  EXPECT_LT(e.ate.rmse, 0.5) << "ATE " << e.ate.rmse;
 }
 
 }  // namespace

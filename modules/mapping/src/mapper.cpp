@@ -136,6 +136,21 @@ void Mapper::acknowledge_init_failure() {
   if (inbox_.init == InitState::kFailed) inbox_.init = InitState::kNone;
 }
 
+void Mapper::request_new_map() {
+  std::lock_guard lock(inbox_mutex_);
+  // A keyframe already taken out of the queue is still counted until it is processed.
+  inbox_.keyframes -= static_cast<int>(
+      std::erase_if(inbox_.messages, [](const Message& m) { return std::holds_alternative<KeyFrameProposal>(m); }));
+  inbox_.init = InitState::kNone;
+}
+
+bool Mapper::cancel_new_map() {
+  std::lock_guard lock(inbox_mutex_);
+  if (inbox_.init != InitState::kNone || map_.snapshot()->empty()) return false;
+  inbox_.init = InitState::kDone;
+  return true;
+}
+
 MapperStats Mapper::stats() const {
   std::lock_guard lock(inbox_mutex_);
   return inbox_.stats;

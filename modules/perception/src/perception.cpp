@@ -55,6 +55,12 @@ void Perception::reset() {
 
 std::vector<WarningEvent> Perception::finish(double t, int64_t frame) { return warnings_.finish(t, frame); }
 
+std::vector<WarningEvent> Perception::new_map(double t, int64_t frame) {
+  auto events = warnings_.end_all(t, frame, "new-map");
+  reset();
+  return events;
+}
+
 std::vector<WarningEvent> Perception::untracked(double t, int64_t frame) {
   const double timeout = config_.warning.tracking_lost_timeout_s;
   if (timeout <= 0 || !last_t_ || t - *last_t_ < timeout) return {};

@@ -46,6 +46,13 @@ class MapperInbox {
   virtual std::string init_failure() const = 0;
   /// Re-arms initialisation after a failure (the tracker starts over).
   virtual void acknowledge_init_failure() = 0;
+  /// The tracker gave up on the current map (lost for too long, far from every keyframe): drops
+  /// the queued keyframes and re-arms initialisation. The map stays as it is until the next
+  /// initial map replaces it.
+  virtual void request_new_map() = 0;
+  /// Takes request_new_map() back (the view returned to the old map): true when no new initial
+  /// map was proposed since, and the old map is current again.
+  virtual bool cancel_new_map() = 0;
 };
 
 }  // namespace aeroptam::map

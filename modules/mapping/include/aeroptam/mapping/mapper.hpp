@@ -112,6 +112,8 @@ class Mapper final : public map::MapperInbox {
   InitState init_state() const override;
   std::string init_failure() const override;
   void acknowledge_init_failure() override;
+  void request_new_map() override;
+  bool cancel_new_map() override;
   /// End of stream: processes everything queued, runs a final global BA, and stops the thread.
   /// Idempotent.
   void finish();

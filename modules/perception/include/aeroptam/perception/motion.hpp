@@ -61,6 +61,9 @@ class VerticalEstimator {
   /// dominant plane was not the floor).
   VerticalSource last_source() const { return last_source_; }
   void reset();
+  /// The first-camera vertical of a new map, known from the previous one (instead of taking the
+  /// new map's first camera as level).
+  void set_first_up(const Vec3& up_w) { first_up_ = up_w.normalized(); }
 
  private:
   VerticalConfig config_;

@@ -93,6 +93,11 @@ class Perception {
   std::vector<WarningEvent> untracked(double t, int64_t frame);
   /// Forgets everything carried across frames (map reset / new world frame).
   void reset();
+  /// The tracker gave its map up for a new one: ends the active warnings (reason "new-map") and
+  /// forgets everything carried across frames.
+  std::vector<WarningEvent> new_map(double t, int64_t frame);
+  /// The vertical of the new map's world, when the junction to the previous map gives it.
+  void set_first_up(const Vec3& up_w) { vertical_.set_first_up(up_w); }
 
   const PerceptionConfig& config() const { return config_; }
   const ObstacleDetector& detector() const { return *detector_; }

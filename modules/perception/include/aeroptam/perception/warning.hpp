@@ -95,7 +95,7 @@ struct WarningEvent {
   double warning_thresh = 0.0;       ///< warning_factor_s x speed, map units
   double lead_time = 0.0;            ///< predicted TTC at the start, s (+inf when not closing)
   double min_distance = 0.0;         ///< smallest rule distance during the warning (end events)
-  std::string reason;                ///< end: "clear", "lost" (obstacle gone), "tracking-lost", "finish"; start: "threshold"
+  std::string reason;                ///< end: "clear", "lost" (obstacle gone), "tracking-lost", "new-map", "finish"; start: "threshold"
   double metres_per_map_unit = 0.0;  ///< 0 when unknown
 };
 
@@ -109,7 +109,7 @@ class WarningEngine {
                                    double metres_per_map_unit = 0.0);
   /// Ends every active warning (reason "finish"), e.g. at the end of a run.
   std::vector<WarningEvent> finish(double t, int64_t frame);
-  /// Ends every active warning with `reason` ("finish", "tracking-lost").
+  /// Ends every active warning with `reason` ("finish", "tracking-lost", "new-map").
   std::vector<WarningEvent> end_all(double t, int64_t frame, const char* reason);
   void reset();
   /// Ids with an active warning, ascending.

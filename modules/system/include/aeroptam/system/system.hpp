@@ -7,15 +7,19 @@
 // candidates when lost -> track), end of stream, and notifying observers. Not responsible for:
 // reading frames, writing files, serving the UI (observers and apps do that).
 #include <cstdint>
+#include <deque>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "aeroptam/core/camera.hpp"
 #include "aeroptam/core/result.hpp"
+#include "aeroptam/image/small_blurry_image.hpp"
 #include "aeroptam/map/map.hpp"
 #include "aeroptam/mapping/mapper.hpp"
 #include "aeroptam/perception/perception.hpp"
 #include "aeroptam/relocalisation/relocaliser.hpp"
+#include "aeroptam/system/map_junction.hpp"
 #include "aeroptam/tracking/tracker.hpp"
 
 namespace aeroptam::system {
@@ -71,6 +75,10 @@ class System {
   const Camera& camera() const { return camera_; }
   const SystemConfig& config() const { return config_; }
   int relocalisations() const { return relocalisations_; }
+  /// Maps started so far (1 + the times the tracker gave its map up, tracker.new_map_after_lost_s).
+  int maps() const { return tracker_->map_epoch() + 1; }
+  /// The current map's frame in the first map's frame (identity while the first map lasts).
+  const Sim3& S_w0_w() const { return S_w0_w_; }
 
  private:
   System(const Camera& camera, const SystemConfig& config);
@@ -89,6 +97,22 @@ class System {
   std::optional<perception::PerceptionFrame> last_perception_;
   std::vector<SystemObserver*> observers_;
   int relocalisations_ = 0;
+  // Joining a new map to the one before (map_junction.hpp): the tracked frames of the last
+  // second (current map), the old map's end while the new one is being built, the current map's
+  // frame in the first map's, and perception's vertical in the first map's frame.
+  struct TrackedFrame {
+    double t;
+    SE3 T_w_c;
+    double depth;
+  };
+  std::deque<TrackedFrame> recent_tracked_;
+  std::optional<std::pair<Sim3, OldMapEnd>> junction_;  // (S_w0_wold, end of the old map)
+  Sim3 S_w0_w_;
+  std::optional<Vec3> up_w0_;
+  // Camera rotation since the last tracked frame (R_c_clast), chained from consecutive
+  // thumbnails while untracked, per frame time: the new map's first keyframe's rotation.
+  std::vector<std::pair<double, SO3>> R_since_tracked_;
+  image::SmallBlurryImage previous_sbi_;
   bool finished_ = false;
   double last_t_ = 0;
   std::int64_t last_index_ = -1;

@@ -78,10 +78,23 @@ struct TrackerConfig {
   int min_coarse_attempted = 10;
   /// Consecutive BAD frames before the tracker declares itself lost (PTAM: 3).
   int lost_after_bad_frames = 3;
+  /// Lost and not relocalised for this long (seconds of input time): initialise a new map from
+  /// the coming views (0 = never; PTAM waits for relocalisation). Relocalisation into the old map
+  /// is still tried until the new initial map is proposed; the new map is joined to the old one
+  /// (System, map_junction.hpp). 1 s: the real hallway flight, lost in its turn, 46 -> 81 frames
+  /// with a pose (README).
+  double new_map_after_lost_s = 1.0;
   /// Fewest inliers of the pose update for a frame to count as tracked at all.
   int min_inliers = 12;
   /// This many inliers make a frame GOOD whatever the ratios (occlusion near an obstacle).
   int good_min_inliers = 80;
+  /// Occlusion-aware quality: a searched point that is not an inlier does not count as attempted
+  /// when an inlier within occlusion_cell_px (level-0 pixels, same or neighbouring cell of that
+  /// size) lies closer than occlusion_depth_ratio x its predicted depth: it is behind a nearer
+  /// surface the frame does see (flying up to an obstacle). 0 = off (PTAM: every projected point
+  /// counts).
+  double occlusion_depth_ratio = 0.0;
+  double occlusion_cell_px = 32;
   /// Keyframes: tracking GOOD, at least this many frames since the last keyframe (PTAM 20,
   /// tum_ardrone 10), mapper queue below its limit, and distance to the nearest keyframe / mean
   /// depth above keyframe_distance_ratio.
@@ -90,6 +103,8 @@ struct TrackerConfig {
   /// Force a keyframe (if GOOD) when the found fraction of map points falls below this, even if
   /// the distance rule is not met (the view is leaving the map).
   double keyframe_low_overlap_ratio = 0.5;
+  /// ... and the distance to the nearest keyframe / mean depth is above this.
+  double keyframe_low_overlap_distance_ratio = 0.04;
   /// Measurements given to the mapper with a keyframe must fit the pose within this many sigma.
   double keyframe_measurement_max_error = 2.5;
   /// A DODGY frame with at least this many inliers may still become a keyframe.
@@ -123,6 +138,14 @@ struct FrameResult {
   bool keyframe_proposed = false;
   bool relocalised = false;
   bool initialised_here = false;  ///< the map was created with this frame as the second keyframe
+  /// Which map the pose is in: 0 for the first, +1 for each new map built after the tracker gave
+  /// one up (new_map_after_lost_s); new_map is set on the frame that gave it up.
+  int map_id = 0;
+  bool new_map = false;
+  double median_depth = 0;  ///< of the pose update's inliers, map units (tracked frames)
+  /// The pose's map frame in the first map's frame (set by System: identity for map 0, for a later
+  /// map the junction with the one before, see System::process).
+  Sim3 S_w0_w;
   /// Set on the frame where the map became available: poses of the earlier frames of the
   /// initialisation (its reference, then the frames between it and the second view), oldest
   /// first, from their trails against the new map (see Tracker::backfill); in threaded mode,
@@ -145,6 +168,11 @@ class Tracker {
                     const std::vector<SE3>& relocalisation_poses = {});
 
   bool lost() const { return lost_; }
+  /// How many new maps replaced the first one (new_map_after_lost_s).
+  int map_epoch() const { return map_epoch_; }
+  /// Initialising a new map after giving the old one up; relocalisation poses in the old map are
+  /// still tried until a new initial map is proposed.
+  bool seeking_new_map() const { return seeking_new_map_; }
   bool initialised() const { return initialised_; }
   /// Current pose estimate (last tracked frame).
   const SE3& pose() const { return T_c_w_; }
@@ -158,6 +186,7 @@ class Tracker {
     SE3 T_c_w;
     std::array<int, map::kLevels> attempted{};
     std::array<int, map::kLevels> found{};
+    std::array<int, map::kLevels> occluded{};  // attempted, not inliers, behind a nearer inlier
     std::vector<map::Measurement> measurements;  // inliers of the final pose update
     int inliers = 0;
     bool coarse = false;
@@ -167,6 +196,9 @@ class Tracker {
   Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
                      bool after_recovery);
   TrackingStatus assess(const Attempt& a, bool strict) const;
+  /// Tries the poses in order; fills r and returns true for the first that tracks GOOD.
+  bool relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
+                  FrameResult& r);
   bool want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
   void make_candidates(map::FrameFeatures& f);
   std::vector<std::pair<double, SE3>> backfill(const map::MapSnapshot& snap, const TrailHistory& h,
@@ -184,6 +216,9 @@ class Tracker {
 
   bool initialised_ = false;
   bool lost_ = false;
+  double lost_since_t_ = 0;  // input time of the frame that declared the tracker lost
+  int map_epoch_ = 0;        // maps built so far, minus one
+  bool seeking_new_map_ = false;
   int bad_frames_ = 0;
   std::int64_t frame_index_ = -1;
   std::int64_t last_keyframe_frame_ = 0;

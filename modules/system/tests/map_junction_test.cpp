@@ -1,0 +1,64 @@
+// Joining a new map to the old one: the similarity recovered from what both maps know.
+#include <gtest/gtest.h>
+
+#include "aeroptam/system/map_junction.hpp"
+
+namespace aeroptam::system {
+namespace {
+
+// A camera flying along world x at 0.5 m/s, looking along x (camera z), scene 2 m away. The old
+// map is the world in metres; the new map's frame is its first keyframe's camera at t0 with its
+// unit `unit` metres (so new-map coordinates = camera-frame metres / unit).
+struct Scene {
+  double speed = 0.5, depth = 2.0, unit = 0.25;
+  double t_last = 10.0, t0 = 11.0, t1 = 11.4;
+  SO3 R_w_c() const { return SO3::exp(Vec3(0, 0.5 * 3.14159265358979, 0)); }  // camera z -> world x
+  SE3 T_w_c(double t) const { return SE3(R_w_c(), Vec3(speed * t, 0, 1)); }
+};
+
+TEST(MapJunction, AMovingCameraGivesTheUnitFromTheSpeedsAndThePositionFromTheVelocity) {
+  const Scene sc;
+  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3(sc.speed, 0, 0)};
+  NewMapStart start;
+  const SE3 T_w_c0 = sc.T_w_c(sc.t0);
+  auto in_new = [&](const SE3& T_w_c) {  // camera pose in the new map's frame and unit
+    const SE3 T_c0_c = T_w_c0.inverse() * T_w_c;
+    return SE3(T_c0_c.so3(), T_c0_c.translation() / sc.unit);
+  };
+  start.T_c0_w = in_new(T_w_c0).inverse();
+  start.T_c1_w = in_new(sc.T_w_c(sc.t1)).inverse();
+  start.t0 = sc.t0;
+  start.t1 = sc.t1;
+  start.depth0 = 0.3 * sc.depth / sc.unit;  // a different scene: the depths must not be used
+  const Sim3 S = join_new_map(end, start);
+  EXPECT_NEAR(S.scale(), sc.unit, 1e-9);
+  // A point 2 m ahead of the first keyframe's camera lands where it is in the world.
+  const Vec3 p_c0(0, 0, sc.depth);
+  EXPECT_LT((S * (p_c0 / sc.unit) - T_w_c0 * p_c0).norm(), 1e-9);
+  EXPECT_LT((S.transform_pose(in_new(sc.T_w_c(12.0))).translation() - sc.T_w_c(12.0).translation()).norm(), 1e-9);
+}
+
+TEST(MapJunction, AStillCameraGivesTheUnitFromTheDepthsAndKeepsTheRotationSeen) {
+  const Scene sc;
+  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3::Zero()};
+  // The camera turned 40 degrees about its y axis while lost, without moving.
+  const SO3 R_c0_clast = SO3::exp(Vec3(0, 40.0 * 3.14159265358979 / 180.0, 0));
+  const SE3 T_w_c0(end.T_w_c.so3() * R_c0_clast.inverse(), end.T_w_c.translation());
+  NewMapStart start;
+  start.T_c0_w = SE3();
+  start.T_c1_w = SE3(SO3(), Vec3(0.1, 0, 0));  // the new map's baseline: not a speed, the camera is still
+  start.t0 = sc.t0;
+  start.t1 = sc.t1;
+  start.depth0 = sc.depth / sc.unit;
+  start.R_c0_clast = R_c0_clast;
+  const Sim3 S = join_new_map(end, start);
+  EXPECT_NEAR(S.scale(), sc.unit, 1e-9);
+  const Vec3 p_c0(0.3, -0.2, sc.depth);
+  EXPECT_LT((S * (p_c0 / sc.unit) - T_w_c0 * p_c0).norm(), 1e-9);
+  // Without a velocity (a single tracked frame before the loss) the depths are used too.
+  end.velocity_w.reset();
+  EXPECT_NEAR(join_new_map(end, start).scale(), sc.unit, 1e-9);
+}
+
+}  // namespace
+}  // namespace aeroptam::system
