@@ -1,28 +1,36 @@
 #include "aeroptam/system/map_junction.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace aeroptam::system {
 
+Vec3 coast(const Vec3& v, const std::optional<Vec3>& a, double dt) {
+  const double speed = v.norm();
+  if (dt <= 0 || speed <= 0) return Vec3::Zero();
+  const double decel = a ? -a->dot(v) / speed : 0.0;  // along the motion, > 0 when slowing down
+  if (decel <= 0) return v * dt;
+  const double t = std::min(dt, speed / decel);
+  return v / speed * (speed * t - 0.5 * decel * t * t);
+}
+
 Sim3 join_new_map(const OldMapEnd& o, const NewMapStart& n, const JunctionConfig& config) {
-  // The unit: speeds when the camera was moving, else scene depths.
-  double s = 1.0;
-  const Vec3 c0 = n.T_c0_w.inverse().translation();
-  const Vec3 c1 = n.T_c1_w.inverse().translation();
+  const double gap = n.t0 - o.t;
+  const Vec3 moved_w = o.velocity_w ? coast(*o.velocity_w, o.acceleration_w, gap) : Vec3::Zero();
+  // Unit: depths, or speeds while speed over depth stayed about the same.
+  double s = o.depth > 0 && n.depth0 > 0 ? o.depth / n.depth0 : 1.0;
+  const double base = (n.T_c1_w.inverse().translation() - n.T_c0_w.inverse().translation()).norm();
   const double dt_new = n.t1 - n.t0;
-  const double v_old = o.velocity_w ? o.velocity_w->norm() : 0.0;
-  const bool moving = o.velocity_w && o.depth > 0 && v_old >= config.min_motion_depth_fraction * o.depth &&
-                      dt_new > 0 && dt_new <= config.max_baseline_s && (c1 - c0).norm() > 0;
-  if (moving) {
-    s = v_old / ((c1 - c0).norm() / dt_new);
-  } else if (o.depth > 0 && n.depth0 > 0) {
-    s = o.depth / n.depth0;
+  if (o.velocity_w && o.velocity_w->norm() > 0 && base > 0 && dt_new > 0 && dt_new <= config.max_baseline_s) {
+    const double s_speed = o.velocity_w->norm() / (base / dt_new);
+    const double change = o.depth > 0 && n.depth0 > 0 ? s_speed / s : 1.0;
+    if (change <= config.max_relative_speed_change && change >= 1.0 / config.max_relative_speed_change) s = s_speed;
   }
-  // Where the first keyframe's camera is in the last tracked camera's frame: moved on at the last
-  // velocity (old units), rotated as the thumbnails say.
-  const Vec3 moved_w = o.velocity_w ? Vec3(*o.velocity_w * (n.t0 - o.t)) : Vec3::Zero();
+  // Rotation: the thumbnails' chain unless the translation's parallax dominated it.
+  const bool rotation_seen = o.depth > 0 && moved_w.norm() < config.max_translation_depth_ratio * o.depth;
+  const SO3 R_clast_c0 = rotation_seen ? n.R_c0_clast.inverse() : SO3();
   const Vec3 d_clast = o.T_w_c.so3().inverse() * moved_w;
-  return Sim3(o.T_w_c) * Sim3(1.0, n.R_c0_clast.inverse(), d_clast) * Sim3(s, SO3(), Vec3::Zero()) * Sim3(n.T_c0_w);
+  return Sim3(o.T_w_c) * Sim3(1.0, R_clast_c0, d_clast) * Sim3(s, SO3(), Vec3::Zero()) * Sim3(n.T_c0_w);
 }
 
 }  // namespace aeroptam::system

@@ -58,10 +58,23 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
     // The tracker gave its map up: remember how the old one ended, to join the new one to it.
     if (!recent_tracked_.empty()) {
       const TrackedFrame& last = recent_tracked_.back();
-      OldMapEnd end{last.T_w_c, last.t, last.depth, std::nullopt};
+      OldMapEnd end{last.T_w_c, last.t, last.depth, std::nullopt, std::nullopt};
+      // Velocity over the last tracked second; acceleration from its two halves.
       const TrackedFrame& first = recent_tracked_.front();
-      if (last.t - first.t > 0)
-        end.velocity_w = (last.T_w_c.translation() - first.T_w_c.translation()) / (last.t - first.t);
+      auto velocity = [](const TrackedFrame& a, const TrackedFrame& b) -> std::optional<Vec3> {
+        if (!(b.t > a.t)) return std::nullopt;
+        return Vec3((b.T_w_c.translation() - a.T_w_c.translation()) / (b.t - a.t));
+      };
+      end.velocity_w = velocity(first, last);
+      const double t_mid = 0.5 * (first.t + last.t);
+      const auto mid = std::min_element(recent_tracked_.begin(), recent_tracked_.end(), [&](const auto& x, const auto& y) {
+        return std::abs(x.t - t_mid) < std::abs(y.t - t_mid);
+      });
+      const auto v1 = velocity(first, *mid), v2 = velocity(*mid, last);
+      if (v1 && v2) {
+        end.velocity_w = v2;
+        end.acceleration_w = (*v2 - *v1) / (0.5 * (last.t - first.t));
+      }
       junction_ = std::pair{S_w0_w_, end};
     }
     recent_tracked_.clear();

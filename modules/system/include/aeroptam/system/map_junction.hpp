@@ -6,11 +6,21 @@
 // Responsible for: that similarity from what both maps know at the junction. Not responsible for:
 // deciding to start a new map (the tracker) or applying the similarity to outputs (System, apps).
 //
-// Nothing is shared between the maps, so the join is an estimate: the first keyframe's camera is
-// put where the last tracked camera would be after moving on at its last velocity, rotated by the
-// rotation chained from the thumbnails of the frames in between; the unit is the ratio of the
-// speeds before and after (the old map's last second against the new map's first baseline over
-// its time) when the camera was moving, else the ratio of the scene depths seen before and after.
+// Nothing is shared between the maps, so the join is an estimate, each part from what holds
+// physically over the second or two the camera was lost:
+// - Position: the last tracked camera moved on at its last velocity, slowing down at its last
+//   deceleration until it stops (a drone brakes into a hover when it meets an obstacle), never
+//   extrapolating an acceleration.
+// - Rotation: the rotation chained from the thumbnails of the frames in between, which explain the
+//   image motion as a rotation: only when the camera's translation over the gap is small against
+//   the scene depth (below max_translation_depth_ratio), else none (flying up to a wall, the
+//   chained "rotation" is the translation's parallax: 46 degrees for a 4-degree turn).
+// - Unit: the ratio of the speeds before (the last tracked second) and after (the new map's first
+//   baseline over its time) keeps the drone's speed through the gap, which is right when it flies
+//   on (a turn into a deeper corridor); the ratio of the scene depths before and after keeps the
+//   view's depth, which is right when the drone stopped in front of what it saw. The two ratios
+//   differ by the change of speed over depth; the speeds are used while that change stays within
+//   max_relative_speed_change, the depths otherwise (braked into a hover: 57x).
 #include <optional>
 
 #include "aeroptam/core/lie.hpp"
@@ -19,10 +29,11 @@ namespace aeroptam::system {
 
 /// What the old map knew when the tracker gave it up (its units and frame).
 struct OldMapEnd {
-  SE3 T_w_c;                         ///< last tracked camera
-  double t = 0;                      ///< its time
-  double depth = 0;                  ///< median scene depth there
-  std::optional<Vec3> velocity_w;    ///< camera velocity over the last tracked second, units/s
+  SE3 T_w_c;                           ///< last tracked camera
+  double t = 0;                        ///< its time
+  double depth = 0;                    ///< median scene depth there
+  std::optional<Vec3> velocity_w;      ///< camera velocity at the end, units/s
+  std::optional<Vec3> acceleration_w;  ///< camera acceleration at the end, units/s^2
 };
 
 /// The new map's start (its units and frame).
@@ -34,12 +45,14 @@ struct NewMapStart {
 };
 
 struct JunctionConfig {
-  /// The camera counts as moving (speeds give the unit) when it covered at least this fraction
-  /// of the scene depth in the last tracked second, and the new map's first baseline took at most
-  /// max_baseline_s.
-  double min_motion_depth_fraction = 0.05;
-  double max_baseline_s = 3.0;
+  double max_translation_depth_ratio = 1.0;
+  double max_relative_speed_change = 4.0;
+  double max_baseline_s = 3.0;  ///< a slower first baseline says nothing about a speed
 };
+
+/// Displacement over dt of a camera moving at v with acceleration a: constant velocity, or, when
+/// a slows it down, decelerating along v until it stops.
+Vec3 coast(const Vec3& v, const std::optional<Vec3>& a, double dt);
 
 /// S_wold_wnew: maps new-map points into the old map's frame and units.
 Sim3 join_new_map(const OldMapEnd& old_end, const NewMapStart& start, const JunctionConfig& config = {});
