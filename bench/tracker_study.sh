@@ -5,17 +5,20 @@
 # Usage: bench/tracker_study.sh [OUT_DIR]   (default out/tracker_study)
 #   AEROPTAM_BIN   the aeroptam binary (default build/release/bin/aeroptam; a Release build)
 #   DATA_DIR       the shared real sequences (default ../shared/data; skipped when missing)
-# Needs python3 (stdlib only). About 12 minutes on the 2 cores with the flights cached.
+# Needs python3 (stdlib only). About 2.5 minutes per configuration on the 2 cores with the flights
+# cached (15 min for all six).
 #
 # Sequences: every flight of every built-in scene in normal and dim light (rendered once into
 # .cache/sim/<scene>_<light>_<flight>, shared with warning_study.sh) and the real clips
 # tum_fr1_xyz_37, tum_fr2_desk_20, crazyflie_fpv_office_147, crazyflie_fpv_hallway_91.
-# Configurations: default; drop-diverged (`tracker.drop_diverged: true`: matches whose sub-pixel
-# refinement ran away are left out of the pose unless the frame is not GOOD without them);
-# rotation (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction);
-# both; energy-gate (`tracker.max_zmssd_per_energy: 0.7`: a match must also score below 0.7 x
-# the template's energy); occlusion (`tracker.occlusion_depth_ratio: 0.75`: searched points behind
-# a nearer inlier do not count against the tracking quality). Each with `tracker.seed` 1, 2, 3, `aeroptam run --deterministic`, then
+# Configurations: default; no-gate (`tracker.max_zmssd_per_energy: 0`: PTAM's absolute ZMSSD
+# maximum only); no-new-map (`tracker.new_map_after_lost_s: 0`: wait for relocalisation forever,
+# as PTAM); drop-diverged (`tracker.drop_diverged: true`: matches whose sub-pixel refinement ran
+# away are left out of the pose unless the frame is not GOOD without them); rotation
+# (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction); occlusion
+# (`tracker.occlusion_depth_ratio: 0.75`: searched points behind a nearer inlier do not count
+# against the tracking quality). CONFIGS="..." runs a subset. Each with `tracker.seed` 1, 2, 3,
+# `aeroptam run --deterministic`, then
 # `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
 #
 # Writes OUT_DIR/tracker_study.md (per sequence: median frames with a pose and median ATE in % of the
@@ -47,7 +50,7 @@ for clip in tum_fr1_xyz_37 tum_fr2_desk_20 crazyflie_fpv_office_147 crazyflie_fp
 done
 
 # CONFIGS (space-separated) runs a subset, e.g. CONFIGS="default occlusion".
-read -r -a configs <<< "${CONFIGS:-default drop-diverged rotation both energy-gate occlusion}"
+read -r -a configs <<< "${CONFIGS:-default no-gate no-new-map drop-diverged rotation occlusion}"
 manifest="$out/manifest.tsv"
 jobs="$out/jobs.tsv"
 : > "$manifest"
@@ -57,11 +60,11 @@ for c in "${configs[@]}"; do
     {
       echo "tracker:"
       echo "  seed: $seed"
-      [[ $c == drop-diverged || $c == both ]] && echo "  drop_diverged: true"
-      [[ $c == rotation || $c == both ]] && echo "  rotation_estimator: true"
-      [[ $c == energy-gate ]] && echo "  max_zmssd_per_energy: 0.7"
+      [[ $c == no-gate ]] && echo "  max_zmssd_per_energy: 0"
+      [[ $c == no-new-map ]] && echo "  new_map_after_lost_s: 0"
+      [[ $c == drop-diverged ]] && echo "  drop_diverged: true"
+      [[ $c == rotation ]] && echo "  rotation_estimator: true"
       [[ $c == occlusion ]] && echo "  occlusion_depth_ratio: 0.75"
-      [[ $c == new-map ]] && echo "  new_map_after_lost_s: 1"
     } > "$out/${c}_s$seed.yaml"
   done
 done

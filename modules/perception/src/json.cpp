@@ -235,6 +235,8 @@ json to_json(const PerceptionConfig& c) {
             {"corridor", w.corridor},
             {"corridor_half_angle_deg", w.corridor_half_angle_deg},
             {"corridor_half_angle_vertical_deg", w.corridor_half_angle_vertical_deg},
+            {"path_half_width_s", w.path_half_width_s},
+            {"path_half_angle_deg", w.path_half_angle_deg},
             {"require_closing", w.require_closing},
             {"tracking_lost_timeout_s", w.tracking_lost_timeout_s}}},
           {"scale",
@@ -325,6 +327,8 @@ Result<PerceptionConfig> perception_config_from_json(const json& j, const std::s
     r.get("corridor", w.corridor);
     r.get("corridor_half_angle_deg", w.corridor_half_angle_deg);
     r.get("corridor_half_angle_vertical_deg", w.corridor_half_angle_vertical_deg);
+    r.get("path_half_width_s", w.path_half_width_s);
+    r.get("path_half_angle_deg", w.path_half_angle_deg);
     r.get("require_closing", w.require_closing);
     r.get("tracking_lost_timeout_s", w.tracking_lost_timeout_s);
     r.finish();

@@ -67,6 +67,23 @@ std::vector<WarningEvent> Perception::untracked(double t, int64_t frame) {
   return warnings_.end_all(t, frame, "tracking-lost");
 }
 
+bool Perception::on_path(const Obstacle& o, std::span<const Vec3> points_w, const Vec3& camera_w, const Vec3& dir_h,
+                         const Vec3& up_w, double half_width) const {
+  const double tan_a = std::tan(config_.warning.path_half_angle_deg * kPi / 180.0);
+  const double tan_v = std::tan(std::min(config_.warning.corridor_half_angle_vertical_deg, 89.9) * kPi / 180.0);
+  for (const uint32_t i : o.members) {
+    if (i >= points_w.size()) continue;
+    const Vec3 rel = points_w[i] - camera_w;
+    const double along = rel.dot(dir_h);
+    if (along <= 0.0) continue;
+    const double height = rel.dot(up_w);
+    const Vec3 rel_h = rel - height * up_w;
+    if (std::abs(height) > tan_v * rel_h.norm()) continue;
+    if ((rel_h - along * dir_h).norm() <= std::max(half_width, tan_a * along)) return true;
+  }
+  return false;
+}
+
 PerceptionFrame Perception::process(const PerceptionInput& input) {
   const auto t0 = std::chrono::steady_clock::now();
   PerceptionFrame f;
@@ -115,6 +132,9 @@ PerceptionFrame Perception::process(const PerceptionInput& input) {
       const double nl = los_h.norm();
       o.in_corridor = f.horizontal_speed > 0.0 && nl > 0.0 && los_h.dot(v_h) >= cos_corridor * nl * f.horizontal_speed &&
                       std::abs(o.elevation) <= max_elevation;
+      if (o.in_corridor && input.precise_tracking && config_.warning.path_half_width_s > 0.0 && !o.members.empty())
+        o.in_corridor = on_path(o, input.points_w, f.camera_w, v_h / f.horizontal_speed, f.up_w,
+                                config_.warning.path_half_width_s * f.horizontal_speed);
     }
     if (f.metres_per_map_unit) {
       o.distance_centre_m = o.distance_centre * *f.metres_per_map_unit;

@@ -39,7 +39,7 @@ PerceptionConfig paper() {
 }
 
 Flight fly(PerceptionConfig cfg, const Vec3& centre, int frames, const std::function<Vec3(double)>& position,
-           std::vector<Vec3>* points_out = nullptr) {
+           std::vector<Vec3>* points_out = nullptr, bool precise_tracking = true) {
   std::vector<Vec3> pts;
   box_points(centre, Vec3(0.3, 0.3, 0.4), 200, 1, pts);
   if (points_out) *points_out = pts;
@@ -53,6 +53,7 @@ Flight fly(PerceptionConfig cfg, const Vec3& centre, int frames, const std::func
     in.frame_index = i;
     in.points_w = pts;
     in.T_w_c = camera_looking_along_x(position(in.t));
+    in.precise_tracking = precise_tracking;
     run.camera.push_back(position(in.t));
     run.frames.push_back(perception.process(in));
     for (const auto& e : run.frames.back().events) run.events.push_back(e);
@@ -166,6 +167,34 @@ TEST(WarningScene, DefaultsWarnHeadOnNotOnAPassBy) {
   ASSERT_FALSE(head.events.empty());
   ASSERT_FALSE(head_paper.events.empty());
   EXPECT_LT(head.events.front().t, head_paper.events.front().t);
+}
+
+TEST(WarningScene, ThePathTestWarnsAboutWhatIsOnTheFlightPathNotBesideIt) {
+  // A box whose near face is 0.2 units beside the path (its centre 0.5 to the side, half width
+  // 0.3): its nearest point is inside the 30-degree corridor from 3 units away, so the corridor
+  // alone warns; the path (0.15 s x 1 unit/s half width, 3 degrees) misses it. A box 0.1 to the
+  // side overlaps the path and is warned about, as head-on.
+  const double v = 1.0;
+  auto path = [&](double t) { return Vec3(v * t, 0, 1); };
+  const WarningConfig defaults;
+  EXPECT_GT(defaults.path_half_width_s, 0.0);
+  PerceptionConfig corridor_only;
+  corridor_only.warning.path_half_width_s = 0.0;
+  const Vec3 beside(10, 0.5, 1);
+  const Flight wide = fly(corridor_only, beside, 300, path);
+  ASSERT_FALSE(wide.events.empty());
+  const Flight narrow = fly({}, beside, 300, path);
+  EXPECT_TRUE(narrow.events.empty());
+  // Where tracking could not verify its matches (dim light: no energy gate) the map is not
+  // precise enough for the path: the corridor alone decides.
+  const Flight imprecise = fly({}, beside, 300, path, nullptr, false);
+  ASSERT_FALSE(imprecise.events.empty());
+  EXPECT_EQ(imprecise.events.front().frame, wide.events.front().frame);
+  const Flight overlapping = fly({}, Vec3(10, 0.1, 1), 300, path);
+  ASSERT_FALSE(overlapping.events.empty());
+  const Flight head_on = fly({}, Vec3(10, 0, 1), 300, path);
+  ASSERT_FALSE(head_on.events.empty());
+  EXPECT_NEAR(static_cast<double>(overlapping.events.front().frame), static_cast<double>(head_on.events.front().frame), 2.0);
 }
 
 TEST(WarningScene, TheCorridorsVerticalHalfAngleIgnoresWhatIsFarBelowTheFlight) {

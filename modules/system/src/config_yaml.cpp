@@ -133,6 +133,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("keep_unrefined", c.find.keep_unrefined);
   v("drop_diverged", c.drop_diverged);
   v("max_zmssd_per_energy", c.find.max_zmssd_per_energy);
+  v("energy_gate_min_fast_threshold", c.energy_gate_min_fast_threshold);
   v("subpixel_iterations", c.find.subpix.max_iterations);
   v("subpixel_max_shift_px", c.find.subpix.max_shift_px);
   v("good_ratio", c.good_ratio);

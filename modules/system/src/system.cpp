@@ -131,6 +131,7 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
     in.points_w = perception_points_;
     in.point_ids = perception_ids_;
     in.map_version = snap->version;
+    in.precise_tracking = result.energy_gated;
     last_perception_ = perception_->process(in);
     last_perception_->events.insert(last_perception_->events.begin(), new_map_events.begin(), new_map_events.end());
     up_w0_ = S_w0_w_.so3() * last_perception_->up_w;

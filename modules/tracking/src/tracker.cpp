@@ -155,6 +155,9 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   Attempt a;
   a.T_c_w = T_pred;
   const int levels = f.pyramid.num_levels();
+  // The energy gate only where the corner policy found contrast (see energy_gate_min_fast_threshold).
+  map::FindConfig find = config_.find;
+  if (f.corners.thresholds[0] < config_.energy_gate_min_fast_threshold) find.max_zmssd_per_energy = 0.0;
   struct Cand {
     size_t point;
     map::PredictedPoint pred;
@@ -195,7 +198,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
         const auto& p = snap.points[c.point];
         const auto* src = source_of(p);
         if (!src) continue;
-        const auto hit = map::find_point(c.pred, p, *src, f, radius, config_.find);
+        const auto hit = map::find_point(c.pred, p, *src, f, radius, find);
         if (!hit || (config_.drop_diverged && hit->subpix == image::SubPixStatus::kDiverged)) continue;
         ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
         shifts.push_back((hit->uv - c.pred.uv).norm());
@@ -250,7 +253,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     const auto* src = source_of(p);
     if (!src) continue;
     ++a.attempted[static_cast<size_t>(c.pred.search_level)];
-    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, config_.find);
+    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, find);
     if (occlusion) searched.push_back({c.pred.uv, c.pred.p_c.z(), c.pred.search_level, hit ? static_cast<int>(hits.size()) : -1});
     if (!hit) continue;
     hits.push_back({{p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))},
@@ -383,6 +386,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   r.index = frame_index_;
   r.t = frame->t;
   r.map_id = map_epoch_;
+  r.energy_gated = config_.find.max_zmssd_per_energy > 0 && frame->corners.thresholds[0] >= config_.energy_gate_min_fast_threshold;
   for (int l = 0; l < map::kLevels; ++l) {
     r.corners[static_cast<size_t>(l)] = l < frame->corners.num_levels ? static_cast<int>(frame->corners.levels[static_cast<size_t>(l)].size()) : 0;
     r.thresholds[static_cast<size_t>(l)] = frame->corners.thresholds[static_cast<size_t>(l)];

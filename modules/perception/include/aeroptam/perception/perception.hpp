@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -103,6 +104,9 @@ class Perception {
   const ObstacleDetector& detector() const { return *detector_; }
 
  private:
+  // The path test of WarningConfig::path_half_width_s: a member point ahead on the flight path.
+  bool on_path(const Obstacle& o, std::span<const Vec3> points_w, const Vec3& camera_w, const Vec3& dir_h,
+               const Vec3& up_w, double half_width) const;
   PerceptionConfig config_;
   std::unique_ptr<ObstacleDetector> detector_;
   ObstacleTracker tracker_;

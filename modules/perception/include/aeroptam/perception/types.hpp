@@ -49,6 +49,10 @@ struct PerceptionInput {
   /// gravity estimate. Used when VerticalConfig::source is kInput; the Perception pipeline fills it
   /// with its resolved up vector before it calls a detector.
   std::optional<Vec3> up_w;
+  /// The tracker verified this frame's matches (its energy gate ran: the scene has contrast), so
+  /// the map and the velocity are precise enough for the warning's path test
+  /// (WarningConfig::path_half_width_s); false: the wider corridor alone decides.
+  bool precise_tracking = true;
   /// External horizontal speed in m/s (simulator, optical flow, autopilot), for the metric scale.
   std::optional<double> external_horizontal_speed_mps;
   /// External height above the floor in metres (altimeter, sonar), for the metric scale.

@@ -64,6 +64,17 @@ struct WarningConfig {
   /// frame must be within +- this (180 = any height). Default 30: the floor ahead and a table
   /// top below the flight level are not in the way of a level flight.
   double corridor_half_angle_vertical_deg = 30.0;
+  /// Path test (corridor mode; 0 = off; only on frames with PerceptionInput::precise_tracking):
+  /// an obstacle in the corridor counts only when one of its
+  /// points ahead lies on the flight path: its horizontal distance from the line of the horizontal
+  /// velocity is below max(path_half_width_s x speed, tan(path_half_angle_deg) x its distance
+  /// along it), and it is within the vertical half angle. Flying past a pillar or a desk whose
+  /// nearest point enters the 30-degree corridor then does not warn. Scale-free like the rule (the
+  /// width is in seconds of the drone's speed). Default 0.15 s and 3 degrees: a path about as
+  /// wide as the evaluation's truth (a ray from the camera centre; README, warning study); a
+  /// real drone wants its own half width, e.g. 0.3 m at 1 m/s = 0.3 s.
+  double path_half_width_s = 0.15;
+  double path_half_angle_deg = 3.0;
   /// Warn only while the drone closes in on the obstacle (closing speed > 0). Off by default:
   /// the corridor already leaves out what the drone flies away from.
   bool require_closing = false;

@@ -62,7 +62,17 @@ struct TrackerConfig {
   double fine_radius_px = 10;               ///< level-0 pixels
   double fine_radius_after_coarse_px = 5;   ///< PTAM: 5 once the coarse stage has corrected the pose
   PoseUpdateConfig pose;
-  map::FindConfig find;
+  /// The tracker's search: with the energy gate (max_zmssd_per_energy 0.7, README: tracker study).
+  /// The energy gate (find.max_zmssd_per_energy) applies to a frame only when the corner policy
+  /// chose a level-0 FAST threshold of at least this: in low contrast (the dim flights: 3-4; normal
+  /// light 5-10, the real clips 10) image noise is most of a right match's ZMSSD and the gate
+  /// refuses the right matches (the dim chair approach lost 200 of its 584 frames). 0 = always.
+  int energy_gate_min_fast_threshold = 5;
+  map::FindConfig find = [] {
+    map::FindConfig f;
+    f.max_zmssd_per_energy = 0.7;
+    return f;
+  }();
   /// With find.keep_unrefined, still leave out the matches whose refinement ran away (moved more
   /// than find.subpix.max_shift_px): on the simulated flights their median reprojection error
   /// after the pose update is 4-7 px against 0.2-0.8 px for converged ones, so most are wrong
@@ -143,6 +153,8 @@ struct FrameResult {
   int map_id = 0;
   bool new_map = false;
   double median_depth = 0;  ///< of the pose update's inliers, map units (tracked frames)
+  /// The energy gate checked this frame's matches (energy_gate_min_fast_threshold).
+  bool energy_gated = false;
   /// The pose's map frame in the first map's frame (set by System: identity for map 0, for a later
   /// map the junction with the one before, see System::process).
   Sim3 S_w0_w;
