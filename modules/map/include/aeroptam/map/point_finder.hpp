@@ -33,10 +33,9 @@ struct FindConfig {
   int max_zmssd = image::kDefaultMaxZmssd;  ///< accept a match only below this score
   /// When > 0, a match must also score below this times the template's energy (the sum of its
   /// squared deviations from its mean): PTAM's absolute maximum accepts almost anything for a
-  /// low-contrast template; 0.7 is roughly a normalised cross-correlation above 0.65. Off (0) by
-  /// default: on the normal-light simulated flights 0.7 takes the long flights from 3-31 % to
-  /// 0.1-1.0 % of the path where they stay tracked, but the tracker then loses the close
-  /// approaches and every dim flight, and the real office clip at once (README, tracker study).
+  /// low-contrast template; 0.7 is roughly a normalised cross-correlation above 0.65. Off (0)
+  /// here (the mapper's searches); the tracker's default is 0.7 on frames with contrast
+  /// (TrackerConfig::find, energy_gate_min_fast_threshold; README, tracker study).
   double max_zmssd_per_energy = 0.0;
   bool subpixel = true;                     ///< refine the match to sub-pixel
   /// When the refinement does not converge, keep the integer match instead of dropping the point
