@@ -22,6 +22,8 @@ struct RunResult {
   int first_tracked = -1;
   std::string trajectory_text;  // exact text, for determinism checks
   std::vector<tracking::FrameResult> results;  // every processed frame's result
+  int relocalisations = 0;
+  int maps = 0;
 };
 
 // Renders `flight` of the meeting room once per test binary into a cache folder.
@@ -79,6 +81,8 @@ RunResult run_system(const std::filesystem::path& seq, const system::SystemConfi
   }
   (*sys)->finish();
   out.trajectory_text = text.str();
+  out.relocalisations = (*sys)->relocalisations();
+  out.maps = (*sys)->maps();
   return out;
 }
 
@@ -251,17 +255,8 @@ namespace {
 TEST(SystemSim, RecoversWithinTenFramesAfterOneSecondOfBlackFrames) {
   // Frames 180..209 (6 s to 7 s) are black: noise only.
   const auto seq = simulated("survey", 300, {{6.0, 1.0}});
-  auto input = io::open_input(seq.string(), std::nullopt);
-  ASSERT_TRUE(input.ok());
-  auto sys = system::System::create(input->calibration->camera, deterministic_config());
-  ASSERT_TRUE(sys.ok());
-  std::vector<tracking::FrameResult> results;
-  while (true) {
-    auto f = input->source->next();
-    ASSERT_TRUE(f.ok());
-    if (!f->has_value()) break;
-    results.push_back((*sys)->process((*f)->grey, (*f)->t_s));
-  }
+  const RunResult run = run_system(seq, deterministic_config());
+  const auto& results = run.results;
   ASSERT_EQ(results.size(), 300u);
   // No pose is claimed for the black frames once the tracker has noticed (a few frames).
   int posed_in_blackout = 0;
@@ -277,24 +272,15 @@ TEST(SystemSim, RecoversWithinTenFramesAfterOneSecondOfBlackFrames) {
   }
   ASSERT_GE(back, 210);
   EXPECT_LE(back, 220);
-  EXPECT_GE((*sys)->relocalisations(), 1);
+  EXPECT_GE(run.relocalisations, 1);
 }
 
 TEST(SystemSim, RelocalisesIntoTheOldMapWhileSeekingANewOneAfterALongBlackout) {
   // Frames 180..239 (6 s to 8 s) are black: after 1 s lost the tracker seeks a new map, but the
   // view returns to the mapped room, so relocalisation into the old map wins and the old map stays.
   const auto seq = simulated("survey", 330, {{6.0, 2.0}});
-  auto input = io::open_input(seq.string(), std::nullopt);
-  ASSERT_TRUE(input.ok());
-  auto sys = system::System::create(input->calibration->camera, deterministic_config());
-  ASSERT_TRUE(sys.ok());
-  std::vector<tracking::FrameResult> results;
-  while (true) {
-    auto f = input->source->next();
-    ASSERT_TRUE(f.ok());
-    if (!f->has_value()) break;
-    results.push_back((*sys)->process((*f)->grey, (*f)->t_s));
-  }
+  const RunResult run = run_system(seq, deterministic_config());
+  const auto& results = run.results;
   ASSERT_EQ(results.size(), 330u);
   int asked = -1;
   for (int i = 180; i < 240 && asked < 0; ++i) asked = results[static_cast<size_t>(i)].new_map ? i : -1;
@@ -304,7 +290,7 @@ TEST(SystemSim, RelocalisesIntoTheOldMapWhileSeekingANewOneAfterALongBlackout) {
   ASSERT_GE(back, 240);
   EXPECT_LE(back, 250);
   EXPECT_TRUE(results[static_cast<size_t>(back)].relocalised);
-  EXPECT_EQ((*sys)->maps(), 1);
+  EXPECT_EQ(run.maps, 1);
   EXPECT_EQ(results.back().map_id, 0);
 }
 
