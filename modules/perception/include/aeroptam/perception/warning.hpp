@@ -21,7 +21,8 @@
 // DistanceMode::kNearest, to the cluster's nearest point (closer to the truth for big objects).
 // Corridor mode counts only obstacles whose horizontal bearing is within corridor_half_angle_deg
 // of the horizontal velocity and whose elevation is within corridor_half_angle_vertical_deg of
-// the horizontal (Obstacle::in_corridor, filled by Perception).
+// the horizontal, and, on precisely tracked frames, that have a point on the flight path
+// (path_half_width_s; Obstacle::in_corridor, filled by Perception).
 //
 // Defaults: nearest point + corridor (30 degrees either way), not the paper's rule (centre, every direction:
 // distance = kCentre, corridor = false). Measured on the eight simulated flights (README,
