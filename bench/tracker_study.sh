@@ -6,7 +6,7 @@
 #   AEROPTAM_BIN   the aeroptam binary (default build/release/bin/aeroptam; a Release build)
 #   DATA_DIR       the shared real sequences (default ../shared/data; skipped when missing)
 # Needs python3 (stdlib only). About 2.5 minutes per configuration on the 2 cores with the flights
-# cached (15 min for all six).
+# cached (about 13 min for all five).
 #
 # Sequences: every flight of every built-in scene in normal and dim light (rendered once into
 # .cache/sim/<scene>_<light>_<flight>, shared with warning_study.sh) and the real clips
@@ -15,9 +15,8 @@
 # maximum only); no-new-map (`tracker.new_map_after_lost_s: 0`: wait for relocalisation forever,
 # as PTAM); drop-diverged (`tracker.drop_diverged: true`: matches whose sub-pixel refinement ran
 # away are left out of the pose unless the frame is not GOOD without them); rotation
-# (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction); occlusion
-# (`tracker.occlusion_depth_ratio: 0.75`: searched points behind a nearer inlier do not count
-# against the tracking quality). CONFIGS="..." runs a subset. Each with `tracker.seed` 1, 2, 3,
+# (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction).
+# CONFIGS="..." runs a subset. Each with `tracker.seed` 1, 2, 3,
 # `aeroptam run --deterministic`, then
 # `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
 #
@@ -49,8 +48,8 @@ for clip in tum_fr1_xyz_37 tum_fr2_desk_20 crazyflie_fpv_office_147 crazyflie_fp
   if [[ -f "$data/$clip/groundtruth.txt" ]]; then seqs+=("$data/$clip"); else echo "tracker_study: $data/$clip missing, skipped" >&2; fi
 done
 
-# CONFIGS (space-separated) runs a subset, e.g. CONFIGS="default occlusion".
-read -r -a configs <<< "${CONFIGS:-default no-gate no-new-map drop-diverged rotation occlusion}"
+# CONFIGS (space-separated) runs a subset, e.g. CONFIGS="default no-gate".
+read -r -a configs <<< "${CONFIGS:-default no-gate no-new-map drop-diverged rotation}"
 manifest="$out/manifest.tsv"
 jobs="$out/jobs.tsv"
 : > "$manifest"
@@ -64,7 +63,6 @@ for c in "${configs[@]}"; do
       [[ $c == no-new-map ]] && echo "  new_map_after_lost_s: 0"
       [[ $c == drop-diverged ]] && echo "  drop_diverged: true"
       [[ $c == rotation ]] && echo "  rotation_estimator: true"
-      [[ $c == occlusion ]] && echo "  occlusion_depth_ratio: 0.75"
     } > "$out/${c}_s$seed.yaml"
   done
 done

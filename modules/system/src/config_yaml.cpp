@@ -143,12 +143,9 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("new_map_after_lost_s", c.new_map_after_lost_s);
   v("min_inliers", c.min_inliers);
   v("good_min_inliers", c.good_min_inliers);
-  v("occlusion_depth_ratio", c.occlusion_depth_ratio);
-  v("occlusion_cell_px", c.occlusion_cell_px);
   v("keyframe_min_frames", c.keyframe_min_frames);
   v("keyframe_distance_ratio", c.keyframe_distance_ratio);
   v("keyframe_low_overlap_ratio", c.keyframe_low_overlap_ratio);
-  v("keyframe_low_overlap_distance_ratio", c.keyframe_low_overlap_distance_ratio);
   v("keyframe_min_inliers_dodgy", c.keyframe_min_inliers_dodgy);
   v("keyframe_measurement_max_error", c.keyframe_measurement_max_error);
   v("initial_velocity_frames", c.initial_velocity_frames);

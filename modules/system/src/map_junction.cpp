@@ -5,6 +5,27 @@
 
 namespace aeroptam::system {
 
+OldMapEnd old_map_end(const std::deque<TrackedPose>& recent) {
+  const TrackedPose& first = recent.front();
+  const TrackedPose& last = recent.back();
+  OldMapEnd end{last.T_w_c, last.t, last.depth, std::nullopt, std::nullopt};
+  auto velocity = [](const TrackedPose& a, const TrackedPose& b) -> std::optional<Vec3> {
+    if (!(b.t > a.t)) return std::nullopt;
+    return Vec3((b.T_w_c.translation() - a.T_w_c.translation()) / (b.t - a.t));
+  };
+  end.velocity_w = velocity(first, last);
+  const double t_mid = 0.5 * (first.t + last.t);
+  const auto mid = std::min_element(recent.begin(), recent.end(), [&](const TrackedPose& x, const TrackedPose& y) {
+    return std::abs(x.t - t_mid) < std::abs(y.t - t_mid);
+  });
+  const auto v1 = velocity(first, *mid), v2 = velocity(*mid, last);
+  if (v1 && v2) {
+    end.velocity_w = v2;
+    end.acceleration_w = (*v2 - *v1) / (0.5 * (last.t - first.t));
+  }
+  return end;
+}
+
 Vec3 coast(const Vec3& v, const std::optional<Vec3>& a, double dt) {
   const double speed = v.norm();
   if (dt <= 0 || speed <= 0) return Vec3::Zero();

@@ -41,75 +41,8 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
   }
   auto result = tracker_->track(features, candidates);
   if (result.relocalised) ++relocalisations_;
-  // Untracked frames: the rotation since the last tracked one, from thumbnail alignment (kept
-  // for the last 1000 frames: a new map's first keyframe is a recent frame).
-  if (!result.T_c_w && (!recent_tracked_.empty() || junction_)) {
-    SO3 R = R_since_tracked_.empty() ? SO3() : R_since_tracked_.back().second;
-    if (!previous_sbi_.empty() && previous_sbi_.size() == features->sbi.size()) {
-      const auto al = features->sbi.align_to(previous_sbi_, config_.tracker.rotation_iterations);
-      R = image::rotation_from_alignment(camera_, al, features->sbi.size(), features->pyramid.size(0).width) * R;
-    }
-    R_since_tracked_.emplace_back(t, R);
-    if (R_since_tracked_.size() > 1000) R_since_tracked_.erase(R_since_tracked_.begin());
-  }
-  previous_sbi_ = features->sbi;
-  std::vector<perception::WarningEvent> new_map_events;
-  if (result.new_map) {
-    // The tracker gave its map up: remember how the old one ended, to join the new one to it.
-    if (!recent_tracked_.empty()) {
-      const TrackedFrame& last = recent_tracked_.back();
-      OldMapEnd end{last.T_w_c, last.t, last.depth, std::nullopt, std::nullopt};
-      // Velocity over the last tracked second; acceleration from its two halves.
-      const TrackedFrame& first = recent_tracked_.front();
-      auto velocity = [](const TrackedFrame& a, const TrackedFrame& b) -> std::optional<Vec3> {
-        if (!(b.t > a.t)) return std::nullopt;
-        return Vec3((b.T_w_c.translation() - a.T_w_c.translation()) / (b.t - a.t));
-      };
-      end.velocity_w = velocity(first, last);
-      const double t_mid = 0.5 * (first.t + last.t);
-      const auto mid = std::min_element(recent_tracked_.begin(), recent_tracked_.end(), [&](const auto& x, const auto& y) {
-        return std::abs(x.t - t_mid) < std::abs(y.t - t_mid);
-      });
-      const auto v1 = velocity(first, *mid), v2 = velocity(*mid, last);
-      if (v1 && v2) {
-        end.velocity_w = v2;
-        end.acceleration_w = (*v2 - *v1) / (0.5 * (last.t - first.t));
-      }
-      junction_ = std::pair{S_w0_w_, end};
-    }
-    recent_tracked_.clear();
-  }
-  if (result.relocalised) junction_.reset();  // back in the old map: no new one
-  if (junction_ && (result.initialised_here || !result.backfilled.empty())) {
-    const auto snap = map_->snapshot();
-    if (snap->keyframes.size() >= 2) {
-      const auto& kf0 = snap->keyframes[0];
-      const auto& kf1 = snap->keyframes[1];
-      NewMapStart start;
-      start.T_c0_w = kf0.T_c_w;
-      start.T_c1_w = kf1.T_c_w;
-      start.t0 = kf0.features ? kf0.features->t : 0.0;
-      start.t1 = kf1.features ? kf1.features->t : 0.0;
-      std::vector<double> depths;
-      for (const auto& p : snap->points)
-        if (p.source_kf == kf0.id) depths.push_back((kf0.T_c_w * p.p_w).z());
-      start.depth0 = depths.empty() ? 0.0 : upper_median(depths);
-      for (const auto& [t_r, R] : R_since_tracked_)
-        if (t_r == start.t0) start.R_c0_clast = R;
-      S_w0_w_ = junction_->first * join_new_map(junction_->second, start);
-      if (perception_) {
-        new_map_events = perception_->new_map(t, result.index);
-        if (up_w0_) perception_->set_first_up(S_w0_w_.so3().inverse() * *up_w0_);
-      }
-    }
-    junction_.reset();
-  }
-  result.S_w0_w = S_w0_w_;
-  if (result.T_c_w) {
-    R_since_tracked_.clear();
-    recent_tracked_.push_back({t, result.T_c_w->inverse(), result.median_depth});
-    while (recent_tracked_.size() > 2 && t - recent_tracked_.front().t > 1.0) recent_tracked_.pop_front();
-  }
+  chain_untracked_rotation(result, *features);
+  const std::vector<perception::WarningEvent> new_map_events = follow_maps(result);
   last_t_ = t;
   last_index_ = result.index;
   last_perception_.reset();
@@ -153,6 +86,63 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
     o->on_frame(result, *features);
   }
   return result;
+}
+
+void System::chain_untracked_rotation(const tracking::FrameResult& result, const map::FrameFeatures& features) {
+  // Untracked frames, while a new map may need joining: the rotation since the last tracked one,
+  // from thumbnail alignment (kept for the last 1000 frames: a new map's first keyframe is a
+  // recent frame).
+  if (config_.tracker.new_map_after_lost_s > 0 && !result.T_c_w && (!recent_tracked_.empty() || junction_)) {
+    SO3 R = R_since_tracked_.empty() ? SO3() : R_since_tracked_.back().second;
+    if (!previous_sbi_.empty() && previous_sbi_.size() == features.sbi.size()) {
+      const auto al = features.sbi.align_to(previous_sbi_, config_.tracker.rotation_iterations);
+      R = image::rotation_from_alignment(camera_, al, features.sbi.size(), features.pyramid.size(0).width) * R;
+    }
+    R_since_tracked_.emplace_back(result.t, R);
+    if (R_since_tracked_.size() > 1000) R_since_tracked_.pop_front();
+  }
+  previous_sbi_ = features.sbi;
+}
+
+std::vector<perception::WarningEvent> System::follow_maps(tracking::FrameResult& result) {
+  std::vector<perception::WarningEvent> events;
+  if (result.new_map) {
+    // The tracker gave its map up: remember how the old one ended, to join the new one to it.
+    if (!recent_tracked_.empty()) junction_ = std::pair{S_w0_w_, old_map_end(recent_tracked_)};
+    recent_tracked_.clear();
+  }
+  if (result.relocalised) junction_.reset();  // back in the old map: no new one
+  if (junction_ && (result.initialised_here || !result.backfilled.empty())) {
+    const auto snap = map_->snapshot();
+    if (snap->keyframes.size() >= 2) {
+      const auto& kf0 = snap->keyframes[0];
+      const auto& kf1 = snap->keyframes[1];
+      NewMapStart start;
+      start.T_c0_w = kf0.T_c_w;
+      start.T_c1_w = kf1.T_c_w;
+      start.t0 = kf0.features ? kf0.features->t : 0.0;
+      start.t1 = kf1.features ? kf1.features->t : 0.0;
+      std::vector<double> depths;
+      for (const auto& p : snap->points)
+        if (p.source_kf == kf0.id) depths.push_back((kf0.T_c_w * p.p_w).z());
+      start.depth0 = depths.empty() ? 0.0 : upper_median(depths);
+      for (const auto& [t_r, R] : R_since_tracked_)
+        if (t_r == start.t0) start.R_c0_clast = R;
+      S_w0_w_ = junction_->first * join_new_map(junction_->second, start);
+      if (perception_) {
+        events = perception_->new_map(result.t, result.index);
+        if (up_w0_) perception_->set_first_up(S_w0_w_.so3().inverse() * *up_w0_);
+      }
+    }
+    junction_.reset();
+  }
+  result.S_w0_w = S_w0_w_;
+  if (result.T_c_w) {
+    R_since_tracked_.clear();
+    recent_tracked_.push_back({result.t, result.T_c_w->inverse(), result.median_depth});
+    while (recent_tracked_.size() > 2 && result.t - recent_tracked_.front().t > 1.0) recent_tracked_.pop_front();
+  }
+  return events;
 }
 
 std::vector<perception::WarningEvent> System::finish() {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <map>
 #include <utility>
 #include <fmt/format.h>
@@ -34,12 +33,7 @@ Status TrackerConfig::validate() const {
   if (coarse_min_points < 4 || coarse_max_points < coarse_min_points)
     return make_error("", "coarse_min_points", "expected 4 <= coarse_min_points <= coarse_max_points");
   if (fine_max_points < 10) return make_error("", "fine_max_points", "expected at least 10");
-  if (!(occlusion_depth_ratio >= 0 && occlusion_depth_ratio < 1))
-    return make_error("", "occlusion_depth_ratio", "expected a value in [0, 1) (0 = off)");
-  if (!(occlusion_cell_px >= 4)) return make_error("", "occlusion_cell_px", "expected at least 4 pixels");
   if (!(new_map_after_lost_s >= 0)) return make_error("", "new_map_after_lost_s", "expected >= 0 seconds (0 = never)");
-  if (!(keyframe_low_overlap_distance_ratio >= 0))
-    return make_error("", "keyframe_low_overlap_distance_ratio", "expected >= 0");
   if (!(fine_radius_px > 0) || !(coarse_radius_px > 0) || !(fine_radius_after_coarse_px > 0))
     return make_error("", "fine_radius_px", "expected positive search radii");
   if (!(coarse_min_correction_px >= 0)) return make_error("", "coarse_min_correction_px", "expected >= 0");
@@ -127,16 +121,14 @@ void Tracker::make_candidates(map::FrameFeatures& f) {
 TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
   int att = 0, fnd = 0, att_c = 0, fnd_c = 0;
   for (int l = 0; l < map::kLevels; ++l) {
-    const int visible = a.attempted[static_cast<size_t>(l)] - a.occluded[static_cast<size_t>(l)];
-    att += visible;
+    att += a.attempted[static_cast<size_t>(l)];
     fnd += a.found[static_cast<size_t>(l)];
     if (l >= 2) {
-      att_c += visible;
+      att_c += a.attempted[static_cast<size_t>(l)];
       fnd_c += a.found[static_cast<size_t>(l)];
     }
   }
-  if (a.inliers < config_.min_inliers) return TrackingStatus::kLost;
-  att = std::max(att, 1);
+  if (att == 0 || a.inliers < config_.min_inliers) return TrackingStatus::kLost;
   const double ratio = static_cast<double>(a.inliers) / att;
   // PTAM judges by ratios alone. Points hidden behind a close obstacle are attempted and never
   // found, so the ratios fall while hundreds of inliers still pin the pose down: enough inliers
@@ -150,14 +142,18 @@ TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
   return TrackingStatus::kDodgy;
 }
 
+bool Tracker::energy_gated(const map::FrameFeatures& f) const {
+  // Only where the corner policy found contrast (energy_gate_min_fast_threshold).
+  return config_.find.max_zmssd_per_energy > 0 && f.corners.thresholds[0] >= config_.energy_gate_min_fast_threshold;
+}
+
 Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
                                      bool after_recovery) {
   Attempt a;
   a.T_c_w = T_pred;
   const int levels = f.pyramid.num_levels();
-  // The energy gate only where the corner policy found contrast (see energy_gate_min_fast_threshold).
   map::FindConfig find = config_.find;
-  if (f.corners.thresholds[0] < config_.energy_gate_min_fast_threshold) find.max_zmssd_per_energy = 0.0;
+  if (!energy_gated(f)) find.max_zmssd_per_energy = 0.0;
   struct Cand {
     size_t point;
     map::PredictedPoint pred;
@@ -237,16 +233,6 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   };
   std::vector<Hit> hits;
   hits.reserve(order.size());
-  // Every searched point: predicted pixel and depth, level, and its hit (-1: not found).
-  struct Searched {
-    Vec2 uv;
-    double depth;
-    int level;
-    int hit;
-  };
-  std::vector<Searched> searched;
-  const bool occlusion = config_.occlusion_depth_ratio > 0;
-  if (occlusion) searched.reserve(order.size());
   for (size_t k : order) {
     const auto& c = cands[k];
     const auto& p = snap.points[c.point];
@@ -254,18 +240,11 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     if (!src) continue;
     ++a.attempted[static_cast<size_t>(c.pred.search_level)];
     const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, find);
-    if (occlusion) searched.push_back({c.pred.uv, c.pred.p_c.z(), c.pred.search_level, hit ? static_cast<int>(hits.size()) : -1});
     if (!hit) continue;
     hits.push_back({{p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))},
                     {p.id, hit->uv, hit->level, false},
                     hit->subpix == image::SubPixStatus::kDiverged});
   }
-  const int grid_w = occlusion ? static_cast<int>(std::ceil(f.pyramid.size(0).width / config_.occlusion_cell_px)) : 0;
-  const int grid_h = occlusion ? static_cast<int>(std::ceil(f.pyramid.size(0).height / config_.occlusion_cell_px)) : 0;
-  auto cell_of = [&](const Vec2& uv, int& cx, int& cy) {
-    cx = std::clamp(static_cast<int>(std::floor(uv.x() / config_.occlusion_cell_px)), 0, grid_w - 1);
-    cy = std::clamp(static_cast<int>(std::floor(uv.y() / config_.occlusion_cell_px)), 0, grid_h - 1);
-  };
   // Solves the pose from the hits, with or without the diverged ones.
   auto solve = [&](bool with_diverged) {
     Attempt b = a;
@@ -283,34 +262,6 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     b.T_c_w = upd.T_c_w;
     b.inliers = upd.inliers;
     std::vector<double> depths;
-    if (occlusion) {
-      // Nearest inlier depth per cell; a searched point that is not an inlier and lies behind a
-      // nearer inlier in its cell or a neighbouring one is occluded, not missed.
-      std::vector<double> nearest(static_cast<size_t>(grid_w * grid_h), std::numeric_limits<double>::infinity());
-      std::vector<int> hit_slot(hits.size(), -1);  // hit -> index into ms/found
-      for (size_t i = 0, j = 0; i < hits.size(); ++i)
-        if (!hits[i].diverged || with_diverged) hit_slot[i] = static_cast<int>(j++);
-      for (size_t i = 0; i < found.size(); ++i) {
-        if (upd.weights[i] <= 0) continue;
-        const double z = (b.T_c_w * ms[i].p_w).z();
-        int cx, cy;
-        cell_of(ms[i].uv, cx, cy);
-        double& n = nearest[static_cast<size_t>(cy * grid_w + cx)];
-        n = std::min(n, z);
-      }
-      for (const Searched& s : searched) {
-        if (s.hit >= 0 && hit_slot[static_cast<size_t>(s.hit)] >= 0 &&
-            upd.weights[static_cast<size_t>(hit_slot[static_cast<size_t>(s.hit)])] > 0)
-          continue;  // an inlier
-        int cx, cy;
-        cell_of(s.uv, cx, cy);
-        double n = std::numeric_limits<double>::infinity();
-        for (int y = std::max(0, cy - 1); y <= std::min(grid_h - 1, cy + 1); ++y)
-          for (int x = std::max(0, cx - 1); x <= std::min(grid_w - 1, cx + 1); ++x)
-            n = std::min(n, nearest[static_cast<size_t>(y * grid_w + x)]);
-        if (n < config_.occlusion_depth_ratio * s.depth) ++b.occluded[static_cast<size_t>(s.level)];
-      }
-    }
     for (size_t i = 0; i < found.size(); ++i) {
       if (upd.weights[i] <= 0) continue;
       // Only well-fitting measurements go to the mapper with a keyframe.
@@ -351,7 +302,7 @@ bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatur
   int att = 0;
   for (int n : a.attempted) att += n;
   return att > 0 && static_cast<double>(a.inliers) / att < config_.keyframe_low_overlap_ratio &&
-         nearest / std::max(1e-9, a.median_depth) > config_.keyframe_low_overlap_distance_ratio;
+         nearest / std::max(1e-9, a.median_depth) > 0.5 * config_.keyframe_distance_ratio;
 }
 
 bool Tracker::relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
@@ -386,7 +337,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   r.index = frame_index_;
   r.t = frame->t;
   r.map_id = map_epoch_;
-  r.energy_gated = config_.find.max_zmssd_per_energy > 0 && frame->corners.thresholds[0] >= config_.energy_gate_min_fast_threshold;
+  r.energy_gated = energy_gated(*frame);
   for (int l = 0; l < map::kLevels; ++l) {
     r.corners[static_cast<size_t>(l)] = l < frame->corners.num_levels ? static_cast<int>(frame->corners.levels[static_cast<size_t>(l)].size()) : 0;
     r.thresholds[static_cast<size_t>(l)] = frame->corners.thresholds[static_cast<size_t>(l)];
@@ -396,11 +347,12 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   if (!initialised_ && seeking_new_map_ && !relocalisation_poses.empty() && inbox_.init_state() == map::InitState::kNone) {
     // The old map is still there while no new initial map was proposed: the view may return to it.
     const auto snap = map_.snapshot();
-    if (!snap->empty() && relocalise(*snap, *frame, relocalisation_poses, r) && inbox_.cancel_new_map()) {
+    FrameResult back = r;
+    if (!snap->empty() && relocalise(*snap, *frame, relocalisation_poses, back) && inbox_.cancel_new_map()) {
       initialised_ = true;
       seeking_new_map_ = false;
       initialiser_.reset();
-      return r;
+      return back;
     }
   }
   if (!initialised_) {

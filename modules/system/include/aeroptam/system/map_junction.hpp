@@ -21,6 +21,7 @@
 //   view's depth, which is right when the drone stopped in front of what it saw. The two ratios
 //   differ by the change of speed over depth; the speeds are used while that change stays within
 //   max_relative_speed_change, the depths otherwise (braked into a hover: 57x).
+#include <deque>
 #include <optional>
 
 #include "aeroptam/core/lie.hpp"
@@ -35,6 +36,19 @@ struct OldMapEnd {
   std::optional<Vec3> velocity_w;      ///< camera velocity at the end, units/s
   std::optional<Vec3> acceleration_w;  ///< camera acceleration at the end, units/s^2
 };
+
+/// A tracked frame of the old map.
+struct TrackedPose {
+  double t = 0;
+  SE3 T_w_c;
+  double depth = 0;  ///< median scene depth
+};
+
+/// How the old map ended, from its tracked frames of the last second (oldest first, not empty):
+/// the last pose and depth; the velocity over the later half of the frames and the acceleration
+/// between the two halves (over all of them, no acceleration, when they cannot be halved; none
+/// for a single frame).
+OldMapEnd old_map_end(const std::deque<TrackedPose>& recent);
 
 /// The new map's start (its units and frame).
 struct NewMapStart {

@@ -100,19 +100,18 @@ class System {
   // Joining a new map to the one before (map_junction.hpp): the tracked frames of the last
   // second (current map), the old map's end while the new one is being built, the current map's
   // frame in the first map's, and perception's vertical in the first map's frame.
-  struct TrackedFrame {
-    double t;
-    SE3 T_w_c;
-    double depth;
-  };
-  std::deque<TrackedFrame> recent_tracked_;
+  std::deque<TrackedPose> recent_tracked_;
   std::optional<std::pair<Sim3, OldMapEnd>> junction_;  // (S_w0_wold, end of the old map)
   Sim3 S_w0_w_;
   std::optional<Vec3> up_w0_;
   // Camera rotation since the last tracked frame (R_c_clast), chained from consecutive
   // thumbnails while untracked, per frame time: the new map's first keyframe's rotation.
-  std::vector<std::pair<double, SO3>> R_since_tracked_;
+  std::deque<std::pair<double, SO3>> R_since_tracked_;
   image::SmallBlurryImage previous_sbi_;
+  // The steps of process() that follow the maps: the thumbnail rotation of an untracked frame,
+  // and the new-map request, its cancellation and the join (returns perception's new-map events).
+  void chain_untracked_rotation(const tracking::FrameResult& result, const map::FrameFeatures& features);
+  std::vector<perception::WarningEvent> follow_maps(tracking::FrameResult& result);
   bool finished_ = false;
   double last_t_ = 0;
   std::int64_t last_index_ = -1;

@@ -98,13 +98,6 @@ struct TrackerConfig {
   int min_inliers = 12;
   /// This many inliers make a frame GOOD whatever the ratios (occlusion near an obstacle).
   int good_min_inliers = 80;
-  /// Occlusion-aware quality: a searched point that is not an inlier does not count as attempted
-  /// when an inlier within occlusion_cell_px (level-0 pixels, same or neighbouring cell of that
-  /// size) lies closer than occlusion_depth_ratio x its predicted depth: it is behind a nearer
-  /// surface the frame does see (flying up to an obstacle). 0 = off (PTAM: every projected point
-  /// counts).
-  double occlusion_depth_ratio = 0.0;
-  double occlusion_cell_px = 32;
   /// Keyframes: tracking GOOD, at least this many frames since the last keyframe (PTAM 20,
   /// tum_ardrone 10), mapper queue below its limit, and distance to the nearest keyframe / mean
   /// depth above keyframe_distance_ratio.
@@ -113,8 +106,6 @@ struct TrackerConfig {
   /// Force a keyframe (if GOOD) when the found fraction of map points falls below this, even if
   /// the distance rule is not met (the view is leaving the map).
   double keyframe_low_overlap_ratio = 0.5;
-  /// ... and the distance to the nearest keyframe / mean depth is above this.
-  double keyframe_low_overlap_distance_ratio = 0.04;
   /// Measurements given to the mapper with a keyframe must fit the pose within this many sigma.
   double keyframe_measurement_max_error = 2.5;
   /// A DODGY frame with at least this many inliers may still become a keyframe.
@@ -198,7 +189,6 @@ class Tracker {
     SE3 T_c_w;
     std::array<int, map::kLevels> attempted{};
     std::array<int, map::kLevels> found{};
-    std::array<int, map::kLevels> occluded{};  // attempted, not inliers, behind a nearer inlier
     std::vector<map::Measurement> measurements;  // inliers of the final pose update
     int inliers = 0;
     bool coarse = false;
@@ -208,6 +198,8 @@ class Tracker {
   Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
                      bool after_recovery);
   TrackingStatus assess(const Attempt& a, bool strict) const;
+  /// Whether the energy gate checks this frame's matches (energy_gate_min_fast_threshold).
+  bool energy_gated(const map::FrameFeatures& f) const;
   /// Tries the poses in order; fills r and returns true for the first that tracks GOOD.
   bool relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
                   FrameResult& r);
