@@ -1,5 +1,6 @@
 // aeroptam eval EST GT: accuracy of an estimated trajectory against ground truth.
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -19,6 +20,7 @@ struct EvalArgs {
   std::string gt;
   bool json = false;
   std::string plot;
+  std::string errors;
   std::string align = "sim3";
   double max_dt = 0.02;
   double rpe_delta = 1.0;
@@ -49,6 +51,17 @@ int run_eval(const EvalArgs& a) {
   if (!r) return fail(make_error(a.est, "", r.error().message));
   if (!a.plot.empty()) {
     if (auto st = eval::write_top_view(a.plot, *r, "aeroptam eval: " + a.est); !st) return fail(st.error());
+  }
+  if (!a.errors.empty()) {
+    std::ofstream out(a.errors);
+    out << "t,ate,est_x,est_y,est_z,gt_x,gt_y,gt_z\n";
+    for (size_t i = 0; i < r->t.size(); ++i) {
+      const Vec3& e = r->p_est_aligned[i];
+      const Vec3& g = r->p_gt[i];
+      out << fmt::format("{:.6f},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r->t[i], r->ate_per_pose[i], e.x(),
+                         e.y(), e.z(), g.x(), g.y(), g.z());
+    }
+    if (!out.flush()) return fail(make_error(a.errors, "", "cannot write the per-pose errors"));
   }
   if (a.json) {
     auto stats = [](const eval::ErrorStats& s) {
@@ -99,6 +112,8 @@ void register_eval(CLI::App& app, Action& action) {
   cmd->add_option("GT", args->gt, "ground truth: TUM format, or EuRoC state_groundtruth_estimate0/data.csv")->required();
   cmd->add_flag("--json", args->json, "print one JSON object");
   cmd->add_option("--plot", args->plot, "draw a top view of estimate vs ground truth (.svg or .png)");
+  cmd->add_option("--errors", args->errors,
+                  "write the matched poses' errors as CSV: t, ate, aligned estimate xyz, ground truth xyz");
   cmd->add_option("--align", args->align, "sim3 (monocular default), se3 or none")->capture_default_str();
   cmd->add_option("--max-dt", args->max_dt, "association tolerance in seconds")->capture_default_str();
   cmd->add_option("--rpe-delta", args->rpe_delta, "time span of the relative pose error in seconds")->capture_default_str();

@@ -3,6 +3,7 @@
 
 #include "aeroptam/eval/trajectory_eval.hpp"
 #include "aeroptam/io/frame_source.hpp"
+#include "aeroptam/system/config_yaml.hpp"
 #include "aeroptam/system/system.hpp"
 #include "aeroptam/testing/data.hpp"
 
@@ -18,12 +19,11 @@ struct Run {
   int maps = 1;
 };
 
-Run run_sequence(const std::filesystem::path& dir) {
+Run run_sequence(const std::filesystem::path& dir, system::SystemConfig cfg = {}) {
   Run out;
   auto input = io::open_input(dir.string(), std::nullopt);
   EXPECT_TRUE(input.ok()) << (input.ok() ? "" : input.error().message);
   if (!input.ok()) return out;
-  system::SystemConfig cfg;
   cfg.deterministic = true;
   auto sys = system::System::create(input->calibration->camera, cfg);
   EXPECT_TRUE(sys.ok());
@@ -68,6 +68,21 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
   // The rotation must be right too (ATE only sees positions): initialised from ~1 degree of
   // parallax (frame 3), the map's depth distortion turned into 13 degrees of rotation error per
   // second; measured now 0.49 degrees.
+  EXPECT_LT(e.rpe_rot_deg.rmse, 1.5) << "RPE rotation " << e.rpe_rot_deg.rmse << " deg over 1 s";
+}
+
+TEST(PtamRealData, TumFr1WithTheKinectsRollingShutterMeetsTheTarget) {
+  AEROPTAM_REQUIRE_SEQUENCE(dir, "tum_fr1_xyz_37");
+  // The shipped camera configuration (rolling shutter, 0.03 s readout): every tracked and
+  // backfilled frame's pose update sees each row from the pose moved on by its exposure time.
+  auto cfg = system::load_system_config(testing::source_dir() / "config" / "cameras" / "kinect_v1_rgb.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error().message;
+  ASSERT_GT(cfg->tracker.rolling_shutter_readout_s, 0.0);
+  const auto run = run_sequence(dir, *cfg);
+  EXPECT_GE(run.poses.size(), 33u);
+  const auto e = errors_against_gt(dir, run);
+  // Target <= 5 mm; measured 3.6 mm (tracker seeds 1-5: 3.5-4.9 mm; global shutter 5.2-6.3 mm).
+  EXPECT_LE(e.ate.rmse, 0.005) << "ATE " << e.ate.rmse;
   EXPECT_LT(e.rpe_rot_deg.rmse, 1.5) << "RPE rotation " << e.rpe_rot_deg.rmse << " deg over 1 s";
 }
 

@@ -24,7 +24,7 @@ double tukey_sigma2(std::vector<double>& sq_errors) {
 }  // namespace
 
 PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const std::vector<PoseMeasurement>& ms,
-                             const PoseUpdateConfig& config) {
+                             const PoseUpdateConfig& config, const SE3* T_c_w_previous) {
   PoseUpdateResult out;
   out.T_c_w = T_c_w_init;
   out.weights.assign(ms.size(), 0.0);
@@ -38,17 +38,26 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
   sq.reserve(ms.size());
   double sigma2 = config.min_sigma2;
 
+  // The interval's motion at pose T (rolling shutter), zero without a previous pose.
+  auto motion_at = [&](const SE3& T) -> Vec6 { return T_c_w_previous ? (T * T_c_w_previous->inverse()).log() : Vec6::Zero(); };
+  auto seen_at = [](const Vec3& p, const Vec6& d, double row_time) -> Vec3 {
+    return row_time == 0.0 ? p : Vec3(p + row_time * (d.head<3>() + d.tail<3>().cross(p)));
+  };
+
   for (int it = 0; it < config.iterations; ++it) {
     sq.clear();
+    const Vec6 d = motion_at(out.T_c_w);
     for (size_t i = 0; i < ms.size(); ++i) {
-      const Vec3 p_c = out.T_c_w * ms[i].p_w;
+      const Vec3 p = out.T_c_w * ms[i].p_w;
+      const Vec3 p_c = seen_at(p, d, ms[i].row_time);
       Mat23 J_proj;
       const auto uv = camera.project(p_c, &J_proj);
       valid[i] = uv.has_value();
       if (!uv) continue;
       const double inv_sigma = 1.0 / ms[i].sigma_px;
       err[i] = (ms[i].uv - *uv) * inv_sigma;
-      jac[i] = inv_sigma * J_proj * SE3::point_jacobian_left(p_c);
+      const double follows = T_c_w_previous ? 1.0 + ms[i].row_time : 1.0;  // the motion follows the pose
+      jac[i] = (inv_sigma * follows) * J_proj * SE3::point_jacobian_left(p_c);
       sq.push_back(err[i].squaredNorm());
     }
     if (sq.size() < 4) break;
@@ -77,8 +86,9 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
   const double c2 = config.tukey_c * config.tukey_c * sigma2;
   double sum_sq_px = 0;
   out.inliers = 0;
+  const Vec6 d_final = motion_at(out.T_c_w);
   for (size_t i = 0; i < ms.size(); ++i) {
-    const auto uv = camera.project(out.T_c_w * ms[i].p_w);
+    const auto uv = camera.project(seen_at(out.T_c_w * ms[i].p_w, d_final, ms[i].row_time));
     if (!uv) continue;
     const Vec2 e_px = ms[i].uv - *uv;
     const double e2 = e_px.squaredNorm() / (ms[i].sigma_px * ms[i].sigma_px);

@@ -40,6 +40,8 @@ Status TrackerConfig::validate() const {
   if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
   if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
   if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
+  if (!(rolling_shutter_readout_s >= 0 && rolling_shutter_readout_s < 1))
+    return make_error("", "rolling_shutter_readout_s", "expected seconds in [0, 1) (0 = global shutter)");
   if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = PTAM's zero velocity only)");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
   if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
@@ -96,6 +98,7 @@ void Tracker::reset() {
   lost_ = false;
   bad_frames_ = 0;
   velocity_ = Vec6::Zero();
+  pose_t_.reset();
   initialiser_.reset();
   init_history_ = {};
   init_motion_.reset();
@@ -154,6 +157,18 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   const int levels = f.pyramid.num_levels();
   map::FindConfig find = config_.find;
   if (!energy_gated(f)) find.max_zmssd_per_energy = 0.0;
+  // Rolling shutter: a match's row time in units of the interval since the previous tracked pose.
+  const SE3* T_previous = nullptr;
+  double row_time_per_px = 0.0;
+  if (config_.rolling_shutter_readout_s > 0 && !after_recovery && pose_t_ && f.t > *pose_t_) {
+    T_previous = &T_c_w_;
+    row_time_per_px = config_.rolling_shutter_readout_s / ((f.t - *pose_t_) * camera_.height());
+  }
+  const double mid_row = 0.5 * (camera_.height() - 1);
+  auto measurement = [&](const Vec3& p_w, const map::FoundPoint& hit) {
+    return PoseMeasurement{p_w, hit.uv, static_cast<double>(image::level_scale(hit.level)),
+                           (hit.uv.y() - mid_row) * row_time_per_px};
+  };
   struct Cand {
     size_t point;
     map::PredictedPoint pred;
@@ -196,7 +211,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
         if (!src) continue;
         const auto hit = map::find_point(c.pred, p, *src, f, radius, find);
         if (!hit || (config_.drop_diverged && hit->subpix == image::SubPixStatus::kDiverged)) continue;
-        ms.push_back({p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))});
+        ms.push_back(measurement(p.p_w, *hit));
         shifts.push_back((hit->uv - c.pred.uv).norm());
       }
       // The coarse pose (few points, coarse levels) is less precise than a good prediction: when
@@ -205,7 +220,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       bool prediction_holds = false;
       if (!after_recovery && !shifts.empty()) prediction_holds = upper_median(shifts) < config_.coarse_min_correction_px;
       if (!prediction_holds && static_cast<int>(ms.size()) >= config_.coarse_min_points / 2) {
-        const auto upd = update_pose(camera_, T_pred, ms, config_.pose);
+        const auto upd = update_pose(camera_, T_pred, ms, config_.pose, T_previous);
         if (upd.inliers >= 6) {
           a.T_c_w = upd.T_c_w;
           a.coarse = true;
@@ -241,7 +256,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     ++a.attempted[static_cast<size_t>(c.pred.search_level)];
     const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, find);
     if (!hit) continue;
-    hits.push_back({{p.p_w, hit->uv, static_cast<double>(image::level_scale(hit->level))},
+    hits.push_back({measurement(p.p_w, *hit),
                     {p.id, hit->uv, hit->level, false},
                     hit->subpix == image::SubPixStatus::kDiverged});
   }
@@ -258,7 +273,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       ms.push_back(h.m);
       found.push_back(&h.meas);
     }
-    const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose);
+    const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose, T_previous);
     b.T_c_w = upd.T_c_w;
     b.inliers = upd.inliers;
     std::vector<double> depths;
@@ -314,6 +329,7 @@ bool Tracker::relocalise(const map::MapSnapshot& snap, const map::FrameFeatures&
     lost_ = false;
     bad_frames_ = 0;
     T_c_w_ = a.T_c_w;
+    pose_t_ = frame.t;
     r.status = TrackingStatus::kGood;
     r.T_c_w = a.T_c_w;
     r.attempted = a.attempted;
@@ -381,6 +397,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
       bad_frames_ = 0;
       velocity_ = Vec6::Zero();
       T_c_w_ = snap->keyframes.back().T_c_w;
+      pose_t_ = snap->keyframes.back().features->t;
       last_keyframe_frame_ = frame_index_;
       r.initialised_here = frame.get() == snap->keyframes.back().features.get();
       const TrailHistory history = std::exchange(init_history_, {});
@@ -485,12 +502,14 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     r.status = TrackingStatus::kLost;
     r.message = "bad frame";
     T_c_w_ = T_pred;
+    pose_t_.reset();
     return r;
   }
   bad_frames_ = 0;
   const Vec6 delta = (a.T_c_w * T_c_w_.inverse()).log();
   velocity_ = config_.velocity_decay * (0.5 * delta + 0.5 * velocity_);
   T_c_w_ = a.T_c_w;
+  pose_t_ = frame->t;
   r.status = a.quality;
   r.T_c_w = a.T_c_w;
   r.median_depth = a.median_depth;
@@ -533,17 +552,24 @@ std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& sn
     if (it != by_source.end()) point_of[i] = it->second;
   }
   SE3 T = kf0.T_c_w;
+  double t_T = h.t_reference;
   std::vector<PoseMeasurement> ms;
+  const double mid_row = 0.5 * (camera_.height() - 1);
   for (const TrailFrame& f : h.frames) {
+    // Rolling shutter against the previous posed frame, as in tracking.
+    const bool rolling = config_.rolling_shutter_readout_s > 0 && f.t > t_T;
+    const double row_time_per_px = rolling ? config_.rolling_shutter_readout_s / ((f.t - t_T) * camera_.height()) : 0.0;
     ms.clear();
     for (size_t j = 0; j < f.trail.size(); ++j) {
       const map::MapPoint* p = f.trail[j] < point_of.size() ? point_of[f.trail[j]] : nullptr;
-      if (p) ms.push_back({p->p_w, f.uv[j], 1.0});
+      if (p) ms.push_back({p->p_w, f.uv[j], 1.0, (f.uv[j].y() - mid_row) * row_time_per_px});
     }
     if (static_cast<int>(ms.size()) < config_.min_inliers) continue;
-    const PoseUpdateResult pr = update_pose(camera_, T, ms, config_.pose);
+    const SE3 T_before = T;
+    const PoseUpdateResult pr = update_pose(camera_, T, ms, config_.pose, rolling ? &T_before : nullptr);
     if (pr.inliers < config_.min_inliers) continue;
     T = pr.T_c_w;
+    t_T = f.t;
     out.emplace_back(f.t, T);
   }
   // Threaded mode: the map was built from an older frame than the one that sees it, so the second

@@ -1,3 +1,4 @@
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -85,6 +86,46 @@ TEST(PoseUpdate, RandomMatchesAreNotInliers) {
   for (auto& m : s.ms) m.uv += Vec2(u(rng), u(rng)) * m.sigma_px * 2.0;  // 20 pixels of the search level
   const auto r = update_pose(test_camera(), s.T_true, s.ms, {});
   EXPECT_LT(r.inliers, 60);
+}
+
+TEST(PoseUpdate, RollingShutterFormRecoversThePoseOfAMovingCamera) {
+  // A camera moving by d per frame interval, its rows read out over 0.8 of the interval: row v is
+  // seen from exp(tau(v) d) T_true, tau(v) = 0.8 (v - 239.5) / 480. The pixels are generated
+  // exactly (the row found by fixed-point iteration); the global-shutter update cannot explain
+  // them, the rolling-shutter form (first order in the motion) recovers the pose.
+  const Camera cam = test_camera();
+  const SE3 T_prev(SO3::exp(Vec3(0.02, 0.1, -0.03)), Vec3(-0.1, 0.05, 0.1));
+  const Vec6 d = (Vec6() << 0.04, -0.01, 0.02, 0.01, -0.025, 0.005).finished();  // 4.6 cm, 1.6 deg
+  const SE3 T_true = SE3::exp(d) * T_prev;
+  const double readout_fraction = 0.8;
+  auto tau = [&](double v) { return readout_fraction * (v - 239.5) / 480.0; };
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<PoseMeasurement> ms;
+  while (ms.size() < 300) {
+    const Vec3 p_w = T_true.inverse() * Vec3(1.5 * u(rng), 1.1 * u(rng), 3.0 + u(rng));
+    std::optional<Vec2> uv = cam.project(T_true * p_w);
+    for (int it = 0; it < 20 && uv; ++it) uv = cam.project(SE3::exp(tau(uv->y()) * d) * (T_true * p_w));
+    if (!uv || !cam.in_image(*uv)) continue;
+    ms.push_back({p_w, *uv, 1.0, tau(uv->y())});
+  }
+  const SE3 init = SE3::exp((Vec6() << 0.01, -0.01, 0.02, 0.01, -0.01, 0.005).finished()) * T_true;
+  PoseUpdateConfig config;
+  config.iterations = 20;
+  const auto global = update_pose(cam, init, ms, config);
+  const auto rolling = update_pose(cam, init, ms, config, &T_prev);
+  const double global_err = (global.T_c_w.inverse().translation() - T_true.inverse().translation()).norm();
+  const double rolling_err = (rolling.T_c_w.inverse().translation() - T_true.inverse().translation()).norm();
+  EXPECT_LT(rolling_err, 5e-4);
+  EXPECT_LT(rot_err_deg(rolling.T_c_w, T_true), 0.01);
+  EXPECT_GT(global_err, 10 * rolling_err);
+  EXPECT_LT(rolling.rms_inlier_px, 0.05);
+  EXPECT_GT(global.rms_inlier_px, 10 * rolling.rms_inlier_px);
+  // Without a previous pose (or with zero row times) the form is the global one.
+  auto zero = ms;
+  for (auto& m : zero) m.row_time = 0.0;
+  const auto same = update_pose(cam, init, zero, config, &T_prev);
+  EXPECT_LT((same.T_c_w.translation() - global.T_c_w.translation()).norm(), 1e-12);
 }
 }  // namespace
 }  // namespace aeroptam::tracking

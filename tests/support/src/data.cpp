@@ -40,4 +40,6 @@ std::filesystem::path temp_dir() {
   return dir;
 }
 
+std::filesystem::path source_dir() { return AEROPTAM_SOURCE_DIR; }
+
 }  // namespace aeroptam::testing

@@ -20,6 +20,9 @@ struct PoseMeasurement {
   Vec3 p_w = Vec3::Zero();  ///< map point, world frame
   Vec2 uv = Vec2::Zero();   ///< observed level-0 pixel (distorted image)
   double sigma_px = 1.0;    ///< measurement noise, pixels (2^level)
+  /// Rolling shutter: when this measurement's row was exposed, relative to the pose's time, in
+  /// units of the interval to the previous pose given to update_pose (0: at the pose's time).
+  double row_time = 0.0;
 };
 
 struct PoseUpdateConfig {
@@ -50,7 +53,12 @@ struct PoseUpdateResult {
 /// Robust Gauss-Newton pose refinement starting from T_c_w_init. Measurements that do not project
 /// (behind the camera) get weight 0. With fewer than 4 usable measurements the pose is returned
 /// unchanged with inliers = 0.
+///
+/// With `T_c_w_previous` (the pose one interval earlier), measurement i is seen from the pose moved
+/// on by row_time_i of the interval's motion, d = log(T_c_w * T_c_w_previous^-1), to first order:
+/// p_c = T_c_w p_w + row_time_i (upsilon + omega x T_c_w p_w); the motion follows the pose being
+/// solved for (the Jacobian carries 1 + row_time_i). Without it the row times are ignored.
 PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const std::vector<PoseMeasurement>& ms,
-                             const PoseUpdateConfig& config);
+                             const PoseUpdateConfig& config, const SE3* T_c_w_previous = nullptr);
 
 }  // namespace aeroptam::tracking

@@ -40,6 +40,11 @@ struct TrackerConfig {
   fast::FastPolicyConfig corner_policy;
   image::SbiConfig sbi;
   InitialiserConfig initialiser;
+  /// Rolling shutter: seconds from the exposure of the image's first row to its last (0: global
+  /// shutter, PTAM's model). With it, each match is seen from the pose moved on by its row's time
+  /// at the motion since the previous tracked frame (update_pose's rolling-shutter form), on
+  /// frames that follow a tracked one.
+  double rolling_shutter_readout_s = 0.0;
   /// Motion model: v <- decay (0.5 delta + 0.5 v) per frame (PTAM: 0.9).
   double velocity_decay = 0.9;
   /// PTAM's rotation estimator (Tracker.UseRotationEstimator, on in PTAM): the rotation of the
@@ -227,6 +232,8 @@ class Tracker {
   std::int64_t frame_index_ = -1;
   std::int64_t last_keyframe_frame_ = 0;
   SE3 T_c_w_;
+  /// Time of T_c_w_ when it is a tracked pose (not a prediction kept through a bad frame).
+  std::optional<double> pose_t_;
   image::SmallBlurryImage previous_sbi_;  // the last frame's thumbnail (rotation estimator)
   Vec6 velocity_ = Vec6::Zero();  // log(T_k T_{k-1}^-1), decayed
 };

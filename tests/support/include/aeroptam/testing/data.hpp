@@ -18,6 +18,8 @@ std::optional<std::filesystem::path> sequence_dir(const std::string& name);
 /// A fresh, empty temporary folder unique to the running test (removed at the next call with the
 /// same test name, never shared between tests).
 std::filesystem::path temp_dir();
+/// The source tree (config/ holds the shipped configurations).
+std::filesystem::path source_dir();
 
 }  // namespace aeroptam::testing
 
