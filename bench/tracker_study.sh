@@ -11,8 +11,9 @@
 # Sequences: every flight of every built-in scene in normal and dim light (rendered once into
 # .cache/sim/<scene>_<light>_<flight>, shared with warning_study.sh) and the real clips
 # tum_fr1_xyz_37, tum_fr2_desk_20, crazyflie_fpv_office_147, crazyflie_fpv_hallway_91.
-# Configurations: default; no-gate (`tracker.max_zmssd_per_energy: 0`: PTAM's absolute ZMSSD
-# maximum only); no-new-map (`tracker.new_map_after_lost_s: 0`: wait for relocalisation forever,
+# Configurations: default; no-gate (`tracker.max_zmssd_per_energy: 0` and
+# `dim_max_zmssd_per_energy: 0`: PTAM's absolute ZMSSD maximum only); no-dim-gate
+# (`tracker.dim_max_zmssd_per_energy: 0`: the gate in normal light only, session 8's default); no-new-map (`tracker.new_map_after_lost_s: 0`: wait for relocalisation forever,
 # as PTAM); drop-diverged (`tracker.drop_diverged: true`: matches whose sub-pixel refinement ran
 # away are left out of the pose unless the frame is not GOOD without them); rotation
 # (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction).
@@ -59,7 +60,8 @@ for c in "${configs[@]}"; do
     {
       echo "tracker:"
       echo "  seed: $seed"
-      [[ $c == no-gate ]] && echo "  max_zmssd_per_energy: 0"
+      [[ $c == no-gate ]] && printf "  max_zmssd_per_energy: 0\n  dim_max_zmssd_per_energy: 0\n"
+      [[ $c == no-dim-gate ]] && echo "  dim_max_zmssd_per_energy: 0"
       [[ $c == no-new-map ]] && echo "  new_map_after_lost_s: 0"
       [[ $c == drop-diverged ]] && echo "  drop_diverged: true"
       [[ $c == rotation ]] && echo "  rotation_estimator: true"

@@ -319,10 +319,12 @@ TEST(SystemSimDim, AdaptiveThresholdsKeepTrackingGoodWhereFixedOnesFail) {
   auto posed = [](const std::vector<tracking::FrameResult>& rs) {
     return std::count_if(rs.begin(), rs.end(), [](const tracking::FrameResult& r) { return r.T_c_w.has_value(); });
   };
-  // Measured: adaptive 210 of 240 frames with a pose (all after initialising at frame 30), every
-  // one of them GOOD; PTAM's fixed thresholds 159, none GOOD, 24 % lost.
-  EXPECT_GE(posed(adaptive), 200);
-  EXPECT_GE(good_fraction(adaptive), 0.95);
+  // Measured with the dim-light energy gate (tracker.dim_max_zmssd_per_energy 1.0): adaptive 198
+  // of 240 frames with a pose (after initialising at frame 30), 87 % of them GOOD (the gate makes
+  // the closest frames DODGY); PTAM's fixed thresholds 87, 1 % GOOD. Without the dim gate: 210,
+  // all GOOD, against 159, none GOOD.
+  EXPECT_GE(posed(adaptive), 190);
+  EXPECT_GE(good_fraction(adaptive), 0.80);
   EXPECT_LT(posed(fixed), posed(adaptive) - 30);
   EXPECT_LT(good_fraction(fixed), 0.5);
   // And the adaptive map is the more accurate one (measured 4.1 % of the path vs 12.6 %).

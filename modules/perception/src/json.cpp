@@ -237,6 +237,7 @@ json to_json(const PerceptionConfig& c) {
             {"corridor_half_angle_vertical_deg", w.corridor_half_angle_vertical_deg},
             {"path_half_width_s", w.path_half_width_s},
             {"path_half_angle_deg", w.path_half_angle_deg},
+            {"path_min_points", w.path_min_points},
             {"require_closing", w.require_closing},
             {"tracking_lost_timeout_s", w.tracking_lost_timeout_s}}},
           {"scale",
@@ -329,6 +330,7 @@ Result<PerceptionConfig> perception_config_from_json(const json& j, const std::s
     r.get("corridor_half_angle_vertical_deg", w.corridor_half_angle_vertical_deg);
     r.get("path_half_width_s", w.path_half_width_s);
     r.get("path_half_angle_deg", w.path_half_angle_deg);
+    r.get("path_min_points", w.path_min_points);
     r.get("require_closing", w.require_closing);
     r.get("tracking_lost_timeout_s", w.tracking_lost_timeout_s);
     r.finish();

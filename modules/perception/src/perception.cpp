@@ -71,6 +71,7 @@ bool Perception::on_path(const Obstacle& o, std::span<const Vec3> points_w, cons
                          const Vec3& up_w, double half_width) const {
   const double tan_a = std::tan(config_.warning.path_half_angle_deg * kPi / 180.0);
   const double tan_v = std::tan(std::min(config_.warning.corridor_half_angle_vertical_deg, 89.9) * kPi / 180.0);
+  int on = 0;
   for (const uint32_t i : o.members) {
     if (i >= points_w.size()) continue;
     const Vec3 rel = points_w[i] - camera_w;
@@ -79,7 +80,8 @@ bool Perception::on_path(const Obstacle& o, std::span<const Vec3> points_w, cons
     const double height = rel.dot(up_w);
     const Vec3 rel_h = rel - height * up_w;
     if (std::abs(height) > tan_v * rel_h.norm()) continue;
-    if ((rel_h - along * dir_h).norm() <= std::max(half_width, tan_a * along)) return true;
+    if ((rel_h - along * dir_h).norm() <= std::max(half_width, tan_a * along) && ++on >= config_.warning.path_min_points)
+      return true;
   }
   return false;
 }

@@ -21,6 +21,7 @@ Status WarningConfig::validate() const {
   if (!(corridor_half_angle_deg > 0.0 && corridor_half_angle_deg <= 180.0))
     return field_error("corridor_half_angle_deg", "expected in (0, 180]");
   if (!(path_half_width_s >= 0.0)) return field_error("path_half_width_s", "expected >= 0 seconds (0 = off)");
+  if (path_min_points < 1) return field_error("path_min_points", "expected at least 1");
   if (!(path_half_angle_deg >= 0.0 && path_half_angle_deg < 90.0))
     return field_error("path_half_angle_deg", "expected in [0, 90) degrees");
   return {};

@@ -39,9 +39,11 @@ PerceptionConfig paper() {
 }
 
 Flight fly(PerceptionConfig cfg, const Vec3& centre, int frames, const std::function<Vec3(double)>& position,
-           std::vector<Vec3>* points_out = nullptr, bool precise_tracking = true) {
+           std::vector<Vec3>* points_out = nullptr, bool precise_tracking = true,
+           const std::vector<Vec3>& stray = {}) {
   std::vector<Vec3> pts;
   box_points(centre, Vec3(0.3, 0.3, 0.4), 200, 1, pts);
+  pts.insert(pts.end(), stray.begin(), stray.end());
   if (points_out) *points_out = pts;
   cfg.detector.kmeans.k_choice = KChoice::kFixed;  // one cluster = the box
   cfg.detector.kmeans.k_fixed = 1;
@@ -185,7 +187,7 @@ TEST(WarningScene, ThePathTestWarnsAboutWhatIsOnTheFlightPathNotBesideIt) {
   ASSERT_FALSE(wide.events.empty());
   const Flight narrow = fly({}, beside, 300, path);
   EXPECT_TRUE(narrow.events.empty());
-  // Where tracking could not verify its matches (dim light: no energy gate) the map is not
+  // Where tracking could not verify its matches (no energy gate ran on the frame) the map is not
   // precise enough for the path: the corridor alone decides.
   const Flight imprecise = fly({}, beside, 300, path, nullptr, false);
   ASSERT_FALSE(imprecise.events.empty());
@@ -195,6 +197,27 @@ TEST(WarningScene, ThePathTestWarnsAboutWhatIsOnTheFlightPathNotBesideIt) {
   const Flight head_on = fly({}, Vec3(10, 0, 1), 300, path);
   ASSERT_FALSE(head_on.events.empty());
   EXPECT_NEAR(static_cast<double>(overlapping.events.front().frame), static_cast<double>(head_on.events.front().frame), 2.0);
+}
+
+TEST(WarningScene, ThePathTestNeedsMoreThanAStrayPointOnThePath) {
+  // The box beside the path of the test above, with two stray points of its cluster 0.2 in front
+  // of its near face, on the path (a mis-triangulated point of a pillar passed by does that): one
+  // point on the path is enough to warn with path_min_points 1, the default 3 is not fooled. A
+  // box on the path has dozens.
+  const double v = 1.0;
+  auto path = [&](double t) { return Vec3(v * t, 0, 1); };
+  const Vec3 beside(10, 0.5, 1);
+  const std::vector<Vec3> stray = {Vec3(9.9, 0.0, 1.0), Vec3(10.1, 0.02, 1.05)};
+  PerceptionConfig one;
+  one.warning.path_min_points = 1;
+  const Flight fooled = fly(one, beside, 300, path, nullptr, true, stray);
+  EXPECT_FALSE(fooled.events.empty());
+  const WarningConfig defaults;
+  EXPECT_EQ(defaults.path_min_points, 3);
+  const Flight robust = fly({}, beside, 300, path, nullptr, true, stray);
+  EXPECT_TRUE(robust.events.empty());
+  const Flight head_on = fly({}, Vec3(10, 0, 1), 300, path, nullptr, true, stray);
+  EXPECT_FALSE(head_on.events.empty());
 }
 
 TEST(WarningScene, TheCorridorsVerticalHalfAngleIgnoresWhatIsFarBelowTheFlight) {

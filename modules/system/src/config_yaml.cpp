@@ -118,6 +118,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v.section("initialiser", [&](auto& sub) { visit_fields(sub, c.initialiser); });
   v.section("pose", [&](auto& sub) { visit_fields(sub, c.pose); });
   v("rolling_shutter_readout_s", c.rolling_shutter_readout_s);
+  v("dim_max_zmssd_per_energy", c.dim_max_zmssd_per_energy);
   v("velocity_decay", c.velocity_decay);
   v("rotation_estimator", c.rotation_estimator);
   v("rotation_iterations", c.rotation_iterations);

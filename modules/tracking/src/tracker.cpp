@@ -38,6 +38,7 @@ Status TrackerConfig::validate() const {
     return make_error("", "fine_radius_px", "expected positive search radii");
   if (!(coarse_min_correction_px >= 0)) return make_error("", "coarse_min_correction_px", "expected >= 0");
   if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
+  if (!(dim_max_zmssd_per_energy >= 0)) return make_error("", "dim_max_zmssd_per_energy", "expected >= 0 (0 = off)");
   if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
   if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
   if (!(rolling_shutter_readout_s >= 0 && rolling_shutter_readout_s < 1))
@@ -145,9 +146,10 @@ TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
   return TrackingStatus::kDodgy;
 }
 
-bool Tracker::energy_gated(const map::FrameFeatures& f) const {
-  // Only where the corner policy found contrast (energy_gate_min_fast_threshold).
-  return config_.find.max_zmssd_per_energy > 0 && f.corners.thresholds[0] >= config_.energy_gate_min_fast_threshold;
+double Tracker::energy_gate(const map::FrameFeatures& f) const {
+  // The corner policy's threshold tells the contrast (energy_gate_min_fast_threshold).
+  return f.corners.thresholds[0] >= config_.energy_gate_min_fast_threshold ? config_.find.max_zmssd_per_energy
+                                                                           : config_.dim_max_zmssd_per_energy;
 }
 
 Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
@@ -156,7 +158,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   a.T_c_w = T_pred;
   const int levels = f.pyramid.num_levels();
   map::FindConfig find = config_.find;
-  if (!energy_gated(f)) find.max_zmssd_per_energy = 0.0;
+  find.max_zmssd_per_energy = energy_gate(f);
   // Rolling shutter: a match's row time in units of the interval since the previous tracked pose.
   const SE3* T_previous = nullptr;
   double row_time_per_px = 0.0;
@@ -353,7 +355,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   r.index = frame_index_;
   r.t = frame->t;
   r.map_id = map_epoch_;
-  r.energy_gated = energy_gated(*frame);
+  r.energy_gated = energy_gate(*frame) > 0;
   for (int l = 0; l < map::kLevels; ++l) {
     r.corners[static_cast<size_t>(l)] = l < frame->corners.num_levels ? static_cast<int>(frame->corners.levels[static_cast<size_t>(l)].size()) : 0;
     r.thresholds[static_cast<size_t>(l)] = frame->corners.thresholds[static_cast<size_t>(l)];

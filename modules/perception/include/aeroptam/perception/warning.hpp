@@ -76,6 +76,10 @@ struct WarningConfig {
   /// real drone wants its own half width, e.g. 0.3 m at 1 m/s = 0.3 s.
   double path_half_width_s = 0.15;
   double path_half_angle_deg = 3.0;
+  /// Points of the obstacle that must be on the path: more than one, because a single
+  /// mis-triangulated point of a pillar passed by lands on the path (the atrium pillars pass:
+  /// 10.6 % false-warning frames with 1, 3.1 % with 3; README, warning study).
+  int path_min_points = 3;
   /// Warn only while the drone closes in on the obstacle (closing speed > 0). Off by default:
   /// the corridor already leaves out what the drone flies away from.
   bool require_closing = false;

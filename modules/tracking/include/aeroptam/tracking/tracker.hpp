@@ -73,6 +73,10 @@ struct TrackerConfig {
   /// light 5-10, the real clips 10) image noise is most of a right match's ZMSSD and the gate
   /// refuses the right matches (the dim chair approach lost 200 of its 584 frames). 0 = always.
   int energy_gate_min_fast_threshold = 5;
+  /// The gate's ratio on the frames below energy_gate_min_fast_threshold (low contrast, dim
+  /// light), looser than find.max_zmssd_per_energy because noise is a larger part of a right
+  /// match's ZMSSD there; 0 = PTAM's absolute maximum alone on those frames.
+  double dim_max_zmssd_per_energy = 1.0;
   map::FindConfig find = [] {
     map::FindConfig f;
     f.max_zmssd_per_energy = 0.7;
@@ -149,7 +153,8 @@ struct FrameResult {
   int map_id = 0;
   bool new_map = false;
   double median_depth = 0;  ///< of the pose update's inliers, map units (tracked frames)
-  /// The energy gate checked this frame's matches (energy_gate_min_fast_threshold).
+  /// The energy gate checked this frame's matches (with either ratio: max_zmssd_per_energy, or
+  /// dim_max_zmssd_per_energy below energy_gate_min_fast_threshold).
   bool energy_gated = false;
   /// The pose's map frame in the first map's frame (set by System: identity for map 0, for a later
   /// map the junction with the one before, see System::process).
@@ -203,8 +208,9 @@ class Tracker {
   Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
                      bool after_recovery);
   TrackingStatus assess(const Attempt& a, bool strict) const;
-  /// Whether the energy gate checks this frame's matches (energy_gate_min_fast_threshold).
-  bool energy_gated(const map::FrameFeatures& f) const;
+  /// The energy gate's ratio for this frame's matches (energy_gate_min_fast_threshold chooses
+  /// between find.max_zmssd_per_energy and dim_max_zmssd_per_energy; 0 = no gate).
+  double energy_gate(const map::FrameFeatures& f) const;
   /// Tries the poses in order; fills r and returns true for the first that tracks GOOD.
   bool relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
                   FrameResult& r);
