@@ -48,8 +48,9 @@
 // was clustered last frame (matched by point id, or by index when the snapshot has the same size
 // and no ids) carries its Hamerly bounds, widened by how far it moved, so that most points need no
 // distance computation. This keeps clusters, hence ids, stable. A warm start runs at most
-// warm_max_iterations Lloyd steps per frame (3; 0 = until the centres stop moving or
-// kmeans.max_iterations): when the map
+// warm_max_iterations Lloyd steps per frame (1; 0 = until the centres stop moving or
+// kmeans.max_iterations; 3 until session 9, same warnings on the 14 simulated flights, 5000-point
+// stress frames 1.13 -> 0.87 ms mean): when the map
 // keeps changing, full convergence is out of date one frame later, so Lloyd continues on the
 // next frames instead (each frame starts where the last one stopped); a snapshot identical to
 // the last one is clustered again while a warm start was stopped by that cap, so an unchanging
@@ -112,7 +113,7 @@ struct KMeansDetectorConfig {
   bool warm_start = true;
   /// Lloyd steps per frame after a warm start (Lloyd continues on the next frame); 0 = until
   /// converged or kmeans.max_iterations.
-  int warm_max_iterations = 3;
+  int warm_max_iterations = 1;
   NoiseFilterConfig noise{};
   Status validate() const;
 };
