@@ -66,9 +66,9 @@ struct WarningConfig {
   /// top below the flight level are not in the way of a level flight.
   double corridor_half_angle_vertical_deg = 30.0;
   /// Path test (corridor mode; 0 = off; only on frames with PerceptionInput::precise_tracking):
-  /// an obstacle in the corridor counts only when one of its
-  /// points ahead lies on the flight path: its horizontal distance from the line of the horizontal
-  /// velocity is below max(path_half_width_s x speed, tan(path_half_angle_deg) x its distance
+  /// an obstacle in the corridor counts only when path_min_points of its
+  /// points ahead lie on the flight path: a point's horizontal distance from the line of the
+  /// horizontal velocity is below max(path_half_width_s x speed, tan(path_half_angle_deg) x its distance
   /// along it), and it is within the vertical half angle. Flying past a pillar or a desk whose
   /// nearest point enters the 30-degree corridor then does not warn. Scale-free like the rule (the
   /// width is in seconds of the drone's speed). Default 0.15 s and 3 degrees: a path about as
