@@ -60,7 +60,8 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
   EXPECT_EQ(run.frames, 37);
   // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 37 (15
   // of them posed after the initialisation waited for parallax: 2.7 degrees at frame 15, when 30 %
-  // of the trails were gone), ATE 5.3 mm.
+  // of the trails were gone), ATE 5.2 mm with the global-shutter model (the Kinect's rolling
+  // shutter configured: below).
   EXPECT_GE(run.poses.size(), 33u);
   EXPECT_GE(run.backfilled, 10);
   const auto e = errors_against_gt(dir, run);
