@@ -223,9 +223,17 @@ TEST_F(StationServer, StreamsTheNewestStateAtABoundedRateToSeveralClients) {
     // The final state is the last frame fed (the newest always wins the slot), not a backlog.
     EXPECT_EQ(v.last_frame.load(), i - 1);
   }
-  auto st = httplib::Client("127.0.0.1", port).Get("/api/state");
-  ASSERT_TRUE(st);
-  const auto j = nlohmann::json::parse(st->body);
+  // The finished state is republished by the publisher thread at its next tick (rate-limited),
+  // which may come after the viewers saw the last frame: wait (bounded) for it.
+  nlohmann::json j;
+  httplib::Client state_cli("127.0.0.1", port);
+  for (int k = 0; k < 300; ++k) {
+    auto st = state_cli.Get("/api/state");
+    ASSERT_TRUE(st);
+    j = nlohmann::json::parse(st->body);
+    if (j["finished"] == true) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
   EXPECT_EQ(j["finished"], true);
   EXPECT_EQ(j["frame"], i - 1);
   s->stop();  // ends the streams: the clients return
