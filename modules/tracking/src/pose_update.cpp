@@ -39,7 +39,8 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
   double sigma2 = config.min_sigma2;
 
   // The interval's motion at pose T (rolling shutter), zero without a previous pose.
-  auto motion_at = [&](const SE3& T) -> Vec6 { return T_c_w_previous ? (T * T_c_w_previous->inverse()).log() : Vec6::Zero(); };
+  const SE3 T_w_c_previous = T_c_w_previous ? T_c_w_previous->inverse() : SE3();
+  auto motion_at = [&](const SE3& T) -> Vec6 { return T_c_w_previous ? (T * T_w_c_previous).log() : Vec6::Zero(); };
   auto seen_at = [](const Vec3& p, const Vec6& d, double row_time) -> Vec3 {
     return row_time == 0.0 ? p : Vec3(p + row_time * (d.head<3>() + d.tail<3>().cross(p)));
   };

@@ -146,6 +146,15 @@ TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
   return TrackingStatus::kDodgy;
 }
 
+Tracker::RowTimes Tracker::row_times(double t, double t_previous) const {
+  RowTimes r;
+  if (config_.rolling_shutter_readout_s > 0 && t > t_previous) {
+    r.per_px = config_.rolling_shutter_readout_s / ((t - t_previous) * camera_.height());
+    r.mid_row = 0.5 * (camera_.height() - 1);
+  }
+  return r;
+}
+
 double Tracker::energy_gate(const map::FrameFeatures& f) const {
   // The corner policy's threshold tells the contrast (energy_gate_min_fast_threshold).
   return f.corners.thresholds[0] >= config_.energy_gate_min_fast_threshold ? config_.find.max_zmssd_per_energy
@@ -159,17 +168,11 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   const int levels = f.pyramid.num_levels();
   map::FindConfig find = config_.find;
   find.max_zmssd_per_energy = energy_gate(f);
-  // Rolling shutter: a match's row time in units of the interval since the previous tracked pose.
-  const SE3* T_previous = nullptr;
-  double row_time_per_px = 0.0;
-  if (config_.rolling_shutter_readout_s > 0 && !after_recovery && pose_t_ && f.t > *pose_t_) {
-    T_previous = &T_c_w_;
-    row_time_per_px = config_.rolling_shutter_readout_s / ((f.t - *pose_t_) * camera_.height());
-  }
-  const double mid_row = 0.5 * (camera_.height() - 1);
+  // Rolling shutter: against the previous tracked pose (none after a recovery: it is a guess).
+  const RowTimes rows = after_recovery || !pose_t_ ? RowTimes{} : row_times(f.t, *pose_t_);
+  const SE3* T_previous = rows.rolling() ? &T_c_w_ : nullptr;
   auto measurement = [&](const Vec3& p_w, const map::FoundPoint& hit) {
-    return PoseMeasurement{p_w, hit.uv, static_cast<double>(image::level_scale(hit.level)),
-                           (hit.uv.y() - mid_row) * row_time_per_px};
+    return PoseMeasurement{p_w, hit.uv, static_cast<double>(image::level_scale(hit.level)), rows.of(hit.uv)};
   };
   struct Cand {
     size_t point;
@@ -556,19 +559,16 @@ std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& sn
   SE3 T = kf0.T_c_w;
   double t_T = h.t_reference;
   std::vector<PoseMeasurement> ms;
-  const double mid_row = 0.5 * (camera_.height() - 1);
   for (const TrailFrame& f : h.frames) {
     // Rolling shutter against the previous posed frame, as in tracking.
-    const bool rolling = config_.rolling_shutter_readout_s > 0 && f.t > t_T;
-    const double row_time_per_px = rolling ? config_.rolling_shutter_readout_s / ((f.t - t_T) * camera_.height()) : 0.0;
+    const RowTimes rows = row_times(f.t, t_T);
     ms.clear();
     for (size_t j = 0; j < f.trail.size(); ++j) {
       const map::MapPoint* p = f.trail[j] < point_of.size() ? point_of[f.trail[j]] : nullptr;
-      if (p) ms.push_back({p->p_w, f.uv[j], 1.0, (f.uv[j].y() - mid_row) * row_time_per_px});
+      if (p) ms.push_back({p->p_w, f.uv[j], 1.0, rows.of(f.uv[j])});
     }
     if (static_cast<int>(ms.size()) < config_.min_inliers) continue;
-    const SE3 T_before = T;
-    const PoseUpdateResult pr = update_pose(camera_, T, ms, config_.pose, rolling ? &T_before : nullptr);
+    const PoseUpdateResult pr = update_pose(camera_, T, ms, config_.pose, rows.rolling() ? &T : nullptr);
     if (pr.inliers < config_.min_inliers) continue;
     T = pr.T_c_w;
     t_T = f.t;

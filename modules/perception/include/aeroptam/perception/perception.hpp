@@ -104,7 +104,8 @@ class Perception {
   const ObstacleDetector& detector() const { return *detector_; }
 
  private:
-  // The path test of WarningConfig::path_half_width_s: a member point ahead on the flight path.
+  // The path test of WarningConfig::path_half_width_s: path_min_points member points ahead on
+  // the flight path.
   bool on_path(const Obstacle& o, std::span<const Vec3> points_w, const Vec3& camera_w, const Vec3& dir_h,
                const Vec3& up_w, double half_width) const;
   PerceptionConfig config_;

@@ -49,8 +49,8 @@ struct PerceptionInput {
   /// gravity estimate. Used when VerticalConfig::source is kInput; the Perception pipeline fills it
   /// with its resolved up vector before it calls a detector.
   std::optional<Vec3> up_w;
-  /// The tracker verified this frame's matches (its energy gate ran: the scene has contrast), so
-  /// the map and the velocity are precise enough for the warning's path test
+  /// The tracker verified this frame's matches (its energy gate ran, with either ratio), so the
+  /// map and the velocity are precise enough for the warning's path test
   /// (WarningConfig::path_half_width_s); false: the wider corridor alone decides.
   bool precise_tracking = true;
   /// External horizontal speed in m/s (simulator, optical flow, autopilot), for the metric scale.

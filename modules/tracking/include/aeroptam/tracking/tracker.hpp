@@ -68,10 +68,10 @@ struct TrackerConfig {
   double fine_radius_after_coarse_px = 5;   ///< PTAM: 5 once the coarse stage has corrected the pose
   PoseUpdateConfig pose;
   /// The tracker's search: with the energy gate (max_zmssd_per_energy 0.7, README: tracker study).
-  /// The energy gate (find.max_zmssd_per_energy) applies to a frame only when the corner policy
-  /// chose a level-0 FAST threshold of at least this: in low contrast (the dim flights: 3-4; normal
-  /// light 5-10, the real clips 10) image noise is most of a right match's ZMSSD and the gate
-  /// refuses the right matches (the dim chair approach lost 200 of its 584 frames). 0 = always.
+  /// find.max_zmssd_per_energy applies to a frame when the corner policy chose a level-0 FAST
+  /// threshold of at least this, dim_max_zmssd_per_energy below it: in low contrast (the dim
+  /// flights: 3-4; normal light 5-10, the real clips 10) image noise is most of a right match's
+  /// ZMSSD and 0.7 refuses the right matches (the dim chair approach lost 200 of its 584 frames).
   int energy_gate_min_fast_threshold = 5;
   /// The gate's ratio on the frames below energy_gate_min_fast_threshold (low contrast, dim
   /// light), looser than find.max_zmssd_per_energy because noise is a larger part of a right
@@ -208,6 +208,15 @@ class Tracker {
   Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
                      bool after_recovery);
   TrackingStatus assess(const Attempt& a, bool strict) const;
+  /// Rolling shutter: a pixel's row time (PoseMeasurement::row_time) for a frame at t whose pose
+  /// update runs against the pose of t_previous; zero everywhere for a global shutter.
+  struct RowTimes {
+    double per_px = 0.0;
+    double mid_row = 0.0;
+    bool rolling() const { return per_px > 0.0; }
+    double of(const Vec2& uv) const { return (uv.y() - mid_row) * per_px; }
+  };
+  RowTimes row_times(double t, double t_previous) const;
   /// The energy gate's ratio for this frame's matches (energy_gate_min_fast_threshold chooses
   /// between find.max_zmssd_per_energy and dim_max_zmssd_per_energy; 0 = no gate).
   double energy_gate(const map::FrameFeatures& f) const;
