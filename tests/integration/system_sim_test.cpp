@@ -3,6 +3,9 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <system_error>
+
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -26,15 +29,15 @@ struct RunResult {
   int maps = 0;
 };
 
-// Renders `flight` of the meeting room once per test binary into a cache folder.
+// Renders `flight` of `scene` (default the meeting room) once into a cache folder.
 std::filesystem::path simulated(const std::string& flight, int max_frames, const std::vector<std::pair<double, double>>& blackouts = {},
-                                sim::LightMode light = sim::LightMode::kNormal) {
-  std::string name = "aeroptam_systest_" + flight + "_" + std::to_string(max_frames);
+                                sim::LightMode light = sim::LightMode::kNormal, const std::string& scene_name = "meeting-room") {
+  std::string name = "aeroptam_systest_" + (scene_name == "meeting-room" ? "" : scene_name + "_") + flight + "_" + std::to_string(max_frames);
   if (light == sim::LightMode::kDim) name += "_dim";
   for (const auto& b : blackouts) name += "_b" + std::to_string(static_cast<int>(b.first * 10));
   const auto dir = std::filesystem::temp_directory_path() / name;
   if (std::filesystem::exists(dir / "frames.txt")) return dir;
-  auto scene = sim::load_builtin_scene("meeting-room");
+  auto scene = sim::load_builtin_scene(scene_name);
   EXPECT_TRUE(scene.ok());
   auto fl = sim::make_flight(flight, *scene, 1);
   EXPECT_TRUE(fl.ok()) << (fl.ok() ? "" : fl.error().message);
@@ -44,11 +47,18 @@ std::filesystem::path simulated(const std::string& flight, int max_frames, const
   opt.light = light;
   opt.max_frames = max_frames;
   opt.blackouts = blackouts;
-  const auto tmp = dir.string() + ".tmp";
+  // Test processes run in parallel (ctest -j) and may render the same flight: each renders into
+  // its own folder, the first rename wins and the others drop theirs.
+  const auto tmp = dir.string() + ".tmp" + std::to_string(::getpid());
   std::filesystem::remove_all(tmp);
   auto summary = sim::write_sequence(*scene, *fl, *cam, opt, tmp);
   EXPECT_TRUE(summary.ok()) << (summary.ok() ? "" : summary.error().message);
-  std::filesystem::rename(tmp, dir);
+  std::error_code ec;
+  std::filesystem::rename(tmp, dir, ec);
+  if (ec) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "frames.txt")) << "cannot rename " << tmp << ": " << ec.message();
+    std::filesystem::remove_all(tmp);
+  }
   return dir;
 }
 
@@ -117,6 +127,20 @@ TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
   // Measured: 0.71% of the path over these 8 s (2.8% before the coarse stage yielded to a good
   // prediction; the whole 24 s flight: 0.46%, the issue's target being 0.5%).
   expect_tracked_accurately(r, seq, 0.98, 0.015);
+}
+
+// The whole hallway flight: 1 m/s down the corridor, a stop 0.45 m from the end wall, a left turn
+// on the spot into the side corridor and on along it. The turn gives no baseline; the keyframes
+// taken as the view turns (tracker.keyframe_turn_deg) carry the map into the side corridor.
+// Measured: 706 of 706 frames, ATE 0.27 % of the 11.3 m path (tracker seeds 2, 3: 0.17, 0.28 %);
+// without them 683 frames, 2.0 % (lost in the turn, then DODGY on ~20 points along the side
+// corridor with no keyframe).
+TEST(SystemSim, KeyframesTakenWhileTurningCarryTheMapRoundTheHallwayCorner) {
+  const auto seq = simulated("corridor-corner", 706, {}, sim::LightMode::kNormal, "hallway");
+  const auto r = run_system(seq, deterministic_config());
+  ASSERT_EQ(r.frames, 706);
+  EXPECT_EQ(r.maps, 1);
+  expect_tracked_accurately(r, seq, 0.98, 0.005);
 }
 
 // The three tracker options that are off by default (README, issue 4): each must still track the

@@ -148,6 +148,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("keyframe_min_frames", c.keyframe_min_frames);
   v("keyframe_distance_ratio", c.keyframe_distance_ratio);
   v("keyframe_low_overlap_ratio", c.keyframe_low_overlap_ratio);
+  v("keyframe_turn_deg", c.keyframe_turn_deg);
   v("keyframe_min_inliers_dodgy", c.keyframe_min_inliers_dodgy);
   v("keyframe_measurement_max_error", c.keyframe_measurement_max_error);
   v("initial_velocity_frames", c.initial_velocity_frames);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <utility>
 #include <fmt/format.h>
 
@@ -46,6 +47,7 @@ Status TrackerConfig::validate() const {
   if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = PTAM's zero velocity only)");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
   if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
+  if (!(keyframe_turn_deg >= 0 && keyframe_turn_deg < 180)) return make_error("", "keyframe_turn_deg", "expected degrees in [0, 180) (0 = off)");
   return {};
 }
 
@@ -315,9 +317,20 @@ bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatur
   if (!detector_.is_keyframe_candidate(f.corners.counts())) return false;
   if (inbox_.queue_size() >= 3) return false;
   const Vec3 c = a.T_c_w.inverse().translation();
+  const double depth = std::max(1e-9, a.median_depth);
   double nearest = 1e300;
-  for (const auto& kf : snap.keyframes) nearest = std::min(nearest, (kf.T_c_w.inverse().translation() - c).norm());
-  if (nearest / std::max(1e-9, a.median_depth) > config_.keyframe_distance_ratio) return true;
+  double turn = 180.0;  // degrees from the nearest-looking keyframe among the near ones
+  const Vec3 axis = a.T_c_w.rotation().row(2).transpose();  // optical axis in the world
+  for (const auto& kf : snap.keyframes) {
+    const double d = (kf.T_c_w.inverse().translation() - c).norm();
+    nearest = std::min(nearest, d);
+    if (d / depth <= config_.keyframe_distance_ratio) {
+      const double cosang = std::clamp(axis.dot(kf.T_c_w.rotation().row(2).transpose()), -1.0, 1.0);
+      turn = std::min(turn, std::acos(cosang) * 180.0 / std::numbers::pi);
+    }
+  }
+  if (nearest / depth > config_.keyframe_distance_ratio) return true;
+  if (config_.keyframe_turn_deg > 0 && turn > config_.keyframe_turn_deg) return true;
   // The view is leaving the mapped area: few of the points it could see were found.
   int att = 0;
   for (int n : a.attempted) att += n;
