@@ -32,7 +32,7 @@ struct RunResult {
 // Renders `flight` of `scene` (default the meeting room) once into a cache folder.
 std::filesystem::path simulated(const std::string& flight, int max_frames, const std::vector<std::pair<double, double>>& blackouts = {},
                                 sim::LightMode light = sim::LightMode::kNormal, const std::string& scene_name = "meeting-room") {
-  std::string name = "aeroptam_systest_" + (scene_name == "meeting-room" ? "" : scene_name + "_") + flight + "_" + std::to_string(max_frames);
+  std::string name = "aeroptam_systest_" + scene_name + "_" + flight + "_" + std::to_string(max_frames);
   if (light == sim::LightMode::kDim) name += "_dim";
   for (const auto& b : blackouts) name += "_b" + std::to_string(static_cast<int>(b.first * 10));
   const auto dir = std::filesystem::temp_directory_path() / name;

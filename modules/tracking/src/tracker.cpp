@@ -318,19 +318,19 @@ bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatur
   if (inbox_.queue_size() >= 3) return false;
   const Vec3 c = a.T_c_w.inverse().translation();
   const double depth = std::max(1e-9, a.median_depth);
+  // Optical axes in the world: the turn rule compares cosines (the closest-looking near keyframe).
+  const bool turn_rule = config_.keyframe_turn_deg > 0;
+  const Vec3 axis = a.T_c_w.rotation().row(2).transpose();
   double nearest = 1e300;
-  double turn = 180.0;  // degrees from the nearest-looking keyframe among the near ones
-  const Vec3 axis = a.T_c_w.rotation().row(2).transpose();  // optical axis in the world
+  double best_cos = -1.0;
   for (const auto& kf : snap.keyframes) {
     const double d = (kf.T_c_w.inverse().translation() - c).norm();
     nearest = std::min(nearest, d);
-    if (d / depth <= config_.keyframe_distance_ratio) {
-      const double cosang = std::clamp(axis.dot(kf.T_c_w.rotation().row(2).transpose()), -1.0, 1.0);
-      turn = std::min(turn, std::acos(cosang) * 180.0 / std::numbers::pi);
-    }
+    if (turn_rule && d / depth <= config_.keyframe_distance_ratio)
+      best_cos = std::max(best_cos, axis.dot(kf.T_c_w.rotation().row(2).transpose()));
   }
   if (nearest / depth > config_.keyframe_distance_ratio) return true;
-  if (config_.keyframe_turn_deg > 0 && turn > config_.keyframe_turn_deg) return true;
+  if (turn_rule && best_cos < std::cos(config_.keyframe_turn_deg * std::numbers::pi / 180.0)) return true;
   // The view is leaving the mapped area: few of the points it could see were found.
   int att = 0;
   for (int n : a.attempted) att += n;

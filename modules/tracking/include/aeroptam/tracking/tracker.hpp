@@ -119,7 +119,7 @@ struct TrackerConfig {
   /// every keyframe within the distance rule (PTAM: none; 0 = off). Turning into an unmapped part
   /// of the room gives no baseline for new points, but the keyframe measures the points the view
   /// still has, and the keyframes after it, once the camera moves, find new points against it
-  /// (hallway corner turn: 683 -> 706 of 706 frames, ATE 2.0 -> 0.2 % of the path; README).
+  /// (hallway corner turn: 683 -> 706 of 706 frames, ATE 2.0 -> 0.27 % of the path; README).
   double keyframe_turn_deg = 20.0;
   /// Measurements given to the mapper with a keyframe must fit the pose within this many sigma.
   double keyframe_measurement_max_error = 2.5;
