@@ -34,5 +34,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/web/run_station_test.sh)
   add_test(NAME station.browser
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/web/run_station_test.sh $<TARGET_FILE:aeroptam> ${CMAKE_CURRENT_BINARY_DIR}/station_browser)
-  set_tests_properties(station.browser PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77 TIMEOUT 400)
+  # Real-time playback watched by a live browser: with another test on the second core the page
+  # can miss a short warning (seen twice under ctest -j2 in session 10): it runs alone.
+  set_tests_properties(station.browser PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE)
 endif()
