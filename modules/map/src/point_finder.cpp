@@ -44,9 +44,7 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   const auto& img = target.pyramid.level(level);
   int max_score = config.max_zmssd;
   if (config.max_zmssd_per_energy > 0) {
-    // Template energy: sum of squared deviations from its mean (64 x its variance).
-    const double energy = tmpl->patch.sum_sq - static_cast<double>(tmpl->patch.sum) * tmpl->patch.sum / image::kPatchPixels;
-    max_score = static_cast<int>(std::min<double>(max_score, config.max_zmssd_per_energy * energy));
+    max_score = static_cast<int>(std::min<double>(max_score, config.max_zmssd_per_energy * tmpl->patch.energy()));
   }
   const auto match = image::search_in_circle(tmpl->patch, img, target.corners.levels[static_cast<size_t>(level)],
                                              centre, radius, max_score);

@@ -41,6 +41,8 @@ struct Template8 {
 
   /// Mean grey level.
   double mean() const { return sum / static_cast<double>(kPatchPixels); }
+  /// Sum of squared deviations from the mean (64 x the variance): what a ZMSSD is measured against.
+  double energy() const { return sum_sq - static_cast<double>(sum) * sum / kPatchPixels; }
   /// Recomputes sum and sum_sq from pixels (call after editing pixels).
   void update_sums();
   /// Template pixel (c, r).
