@@ -143,6 +143,38 @@ TEST(SystemSim, KeyframesTakenWhileTurningCarryTheMapRoundTheHallwayCorner) {
   expect_tracked_accurately(r, seq, 0.98, 0.005);
 }
 
+// The whole atrium corner approach: it ends hovering 0.45 m from a bare wall whose keyframes have
+// 0-27 corners above PTAM's Shi-Tomasi floor at level 0. Those keyframes (few points measured)
+// get weak candidates too (fast.candidate_min_count, tracker.weak_candidates_below_measurements).
+// Measured: 647 of 647 frames, ATE 0.35 % of the path (tracker seeds 2, 3: 0.29, 0.26 %); without
+// them 546 frames, 2.3 % (lost at the wall, then a new map).
+TEST(SystemSim, WeakCandidatesCarryTheMapUpToTheBareWallOfTheAtriumCorner) {
+  const auto seq = simulated("corner-approach", 647, {}, sim::LightMode::kNormal, "atrium");
+  const auto r = run_system(seq, deterministic_config());
+  ASSERT_EQ(r.frames, 647);
+  EXPECT_EQ(r.maps, 1);
+  expect_tracked_accurately(r, seq, 0.98, 0.005);
+}
+
+// The whole chair approach: braking to a hover 0.4 m from a chair back, the coarse stage finds a
+// few points on the coarse levels (2 of 27 on level 3) and its pose loses the frame; the fine
+// stage from the motion model's prediction keeps it (tracker.retry_without_coarse). Measured: 551
+// of 584 frames with a pose, ATE of the tracked ones 2.5 % of the path (seeds 2, 3: 551 frames
+// each); without the retry 460 frames, 13.8 %. The issue's target (98 %, 0.5 %) is not met yet.
+TEST(SystemSim, RetryingTheFineStageFromThePredictionKeepsTheChairApproach) {
+  const auto seq = simulated("approach-chairs", 584);
+  const auto r = run_system(seq, deterministic_config());
+  ASSERT_EQ(r.frames, 584);
+  // Frames with a pose: tracked (421 here, 406 without the retry) or posed from a map's
+  // initialisation trails (130; 54 without).
+  std::size_t posed = r.poses.size();
+  for (const auto& fr : r.results) posed += fr.backfilled.size();
+  EXPECT_GE(posed, 540u);
+  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
+  ASSERT_TRUE(err.ok()) << err.error().message;
+  EXPECT_LT(err->ate.rmse, 0.03 * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
+}
+
 // The three tracker options that are off by default (README, issue 4): each must still track the
 // survey from initialisation to the end; dropping the matches whose sub-pixel refinement ran away
 // and the energy gate must make it more accurate than the default's 0.71 %.

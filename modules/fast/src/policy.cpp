@@ -104,8 +104,8 @@ image::LevelCounts CornerDetector::detect(const image::ImagePyramid& pyramid, im
 }
 
 void CornerDetector::detect_candidates(const image::ImagePyramid& pyramid, const image::FrameCorners& corners,
-                                       image::FrameCandidates& out) {
-  fast_.detect_candidates(pyramid, corners, out);
+                                       image::FrameCandidates& out, bool with_weak) {
+  fast_.detect_candidates(pyramid, corners, out, with_weak);
 }
 
 bool CornerDetector::is_keyframe_candidate(const image::LevelCounts& counts) const {

@@ -35,6 +35,12 @@ Status FastConfig::validate() const {
   if (!std::isfinite(candidate_min_shi_tomasi)) {
     return make_error("", "fast.candidate_min_shi_tomasi", "expected a finite number");
   }
+  if (candidate_min_count < 0) {
+    return make_error("", "fast.candidate_min_count", "expected >= 0 (0 = off), got " + std::to_string(candidate_min_count));
+  }
+  if (!(candidate_floor_shi_tomasi >= 0 && candidate_floor_shi_tomasi <= candidate_min_shi_tomasi)) {
+    return make_error("", "fast.candidate_floor_shi_tomasi", "expected a score in [0, candidate_min_shi_tomasi]");
+  }
   if (shi_tomasi_half_box < 1) {
     return make_error("", "fast.shi_tomasi_half_box", "expected >= 1, got " + std::to_string(shi_tomasi_half_box));
   }
@@ -129,7 +135,8 @@ int fast_score(const cv::Mat& image, int x, int y) {
   return best - 1;
 }
 
-void FastDetector::detect_candidates(const ImagePyramid& pyramid, const FrameCorners& corners, FrameCandidates& out) {
+void FastDetector::detect_candidates(const ImagePyramid& pyramid, const FrameCorners& corners, FrameCandidates& out,
+                                     bool with_weak) {
   AEROPTAM_CHECK(!pyramid.empty(), "FastDetector::detect_candidates on an empty pyramid");
   AEROPTAM_CHECK(corners.num_levels == pyramid.num_levels(), "detect_candidates: corners of another pyramid");
   out.num_levels = pyramid.num_levels();
@@ -142,6 +149,8 @@ void FastDetector::detect_candidates(const ImagePyramid& pyramid, const FrameCor
     const LevelCorners& lc = corners.levels[static_cast<std::size_t>(l)];
     AEROPTAM_CHECK(lc.height() == im.rows, "detect_candidates: corners of another pyramid");
     const std::span<const Corner> all = lc.corners();
+    const bool fill = with_weak && config_.candidate_min_count > 0;
+    const double floor = fill ? config_.candidate_floor_shi_tomasi : config_.candidate_min_shi_tomasi;
     scores_.resize(all.size());
     for (std::size_t i = 0; i < all.size(); ++i) scores_[i] = fast_score(im, all[i].x, all[i].y);
     for (std::size_t i = 0; i < all.size(); ++i) {
@@ -163,7 +172,20 @@ void FastDetector::detect_candidates(const ImagePyramid& pyramid, const FrameCor
       }
       if (!maximal) continue;
       const double st = shi_tomasi_score(im, c.x, c.y, config_.shi_tomasi_half_box);
-      if (st > config_.candidate_min_shi_tomasi) list.push_back({c, s, st});
+      if (st > floor) list.push_back({c, s, st, !(st > config_.candidate_min_shi_tomasi)});
+    }
+    if (fill) {
+      // The strong ones, made up to the level's count by the best weak ones (ties at the cut kept).
+      const std::ptrdiff_t strong = std::count_if(list.begin(), list.end(), [](const Candidate& k) { return !k.weak; });
+      const std::ptrdiff_t want = std::max(1, config_.candidate_min_count >> (2 * l));
+      const std::ptrdiff_t keep = std::max(strong, std::min(want, std::ssize(list)));
+      if (keep < std::ssize(list)) {
+        std::vector<double> st(list.size());
+        std::transform(list.begin(), list.end(), st.begin(), [](const Candidate& k) { return k.shi_tomasi; });
+        std::nth_element(st.begin(), st.begin() + (keep - 1), st.end(), std::greater<>());
+        const double cut = st[static_cast<std::size_t>(keep - 1)];
+        std::erase_if(list, [&](const Candidate& k) { return k.weak && k.shi_tomasi < cut; });
+      }
     }
   }
 }

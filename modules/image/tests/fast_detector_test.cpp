@@ -1,5 +1,7 @@
 #include "aeroptam/image/fast_detector.hpp"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 #include <opencv2/features2d.hpp>
 
@@ -250,6 +252,67 @@ TEST(FastDetector, CandidatesAreMaximalScoredAndAwayFromTheBorder) {
   for (int l = 0; l < 4; ++l) EXPECT_TRUE(none.levels[static_cast<std::size_t>(l)].empty());
 }
 
+// Weak candidates: squares from faint to strong on a dark background. Without with_weak only the
+// corners above PTAM's Shi-Tomasi floor are candidates; with it, a level short of
+// candidate_min_count strong ones is made up by its best weak ones above candidate_floor_shi_tomasi.
+TEST(FastDetector, WeakCandidatesMakeUpTheCountWithTheBestWeakCorners) {
+  std::vector<int> values;
+  for (int i = 0; i < 12; ++i) values.push_back(46 + 4 * i * i);  // contrast 6 .. 490 -> clipped
+  for (int& v : values) v = std::min(v, 255);
+  const ImagePyramid pyr = ImagePyramid::build(render_squares(640, 480, 40, grid_of_squares(values))).value();
+  FastConfig cfg;
+  cfg.candidate_floor_shi_tomasi = 1.0;
+  cfg.candidate_min_count = 100000;  // every weak corner above the floor
+  FastDetector det(cfg);
+  FrameCorners fc;
+  det.detect(pyr, fc);
+  FrameCandidates strong, all;
+  det.detect_candidates(pyr, fc, strong);
+  det.detect_candidates(pyr, fc, all, /*with_weak=*/true);
+  const auto& s0 = strong.levels[0];
+  const auto& a0 = all.levels[0];
+  ASSERT_FALSE(s0.empty());
+  for (const Candidate& c : s0) {
+    EXPECT_GT(c.shi_tomasi, cfg.candidate_min_shi_tomasi);
+    EXPECT_FALSE(c.weak);
+  }
+  int n_weak = 0;
+  for (const Candidate& c : a0) {
+    EXPECT_GT(c.shi_tomasi, cfg.candidate_floor_shi_tomasi);
+    EXPECT_EQ(c.weak, !(c.shi_tomasi > cfg.candidate_min_shi_tomasi));
+    n_weak += c.weak ? 1 : 0;
+  }
+  ASSERT_GE(n_weak, 4) << "the faint squares give weak corners";
+  EXPECT_EQ(a0.size(), s0.size() + static_cast<std::size_t>(n_weak));
+
+  // A count of strong + 3: the three best weak ones (and any tied with the third) join.
+  cfg.candidate_min_count = static_cast<int>(s0.size()) + 3;
+  FastDetector det3(cfg);
+  FrameCandidates some;
+  det3.detect_candidates(pyr, fc, some, true);
+  const auto& m0 = some.levels[0];
+  ASSERT_GE(m0.size(), s0.size() + 3);
+  double weakest_kept = 1e300;
+  for (const Candidate& c : m0)
+    if (c.weak) weakest_kept = std::min(weakest_kept, c.shi_tomasi);
+  std::size_t dropped = 0;
+  for (const Candidate& c : a0) {
+    const bool kept = std::any_of(m0.begin(), m0.end(), [&](const Candidate& k) { return k.pos.x == c.pos.x && k.pos.y == c.pos.y; });
+    if (kept) continue;
+    ++dropped;
+    EXPECT_TRUE(c.weak);
+    EXPECT_LT(c.shi_tomasi, weakest_kept);
+  }
+  EXPECT_EQ(dropped + m0.size(), a0.size());
+
+  // Enough strong corners: nothing weak is added.
+  cfg.candidate_min_count = 1;
+  FastDetector det1(cfg);
+  FrameCandidates enough;
+  det1.detect_candidates(pyr, fc, enough, true);
+  EXPECT_EQ(enough.levels[0].size(), s0.size());
+}
+
 TEST(FastDetector, FastScoreAgreesWithOpenCv) {
   const cv::Mat im = testing::render(320, 240, testing::SmoothTexture(12, 320, 240, 600, 1.0, 4.0, 90.0));
   // OpenCV's non-max-suppressed keypoints carry its score as the response.
@@ -283,6 +346,12 @@ TEST(FastDetector, ConfigValidationNamesTheField) {
   c = FastConfig{};
   c.max_redetect_rounds = -1;
   EXPECT_NE(c.validate().error().message.find("fast.max_redetect_rounds"), std::string::npos);
+  c = FastConfig{};
+  c.candidate_floor_shi_tomasi = 80.0;  // above candidate_min_shi_tomasi
+  EXPECT_NE(c.validate().error().message.find("fast.candidate_floor_shi_tomasi"), std::string::npos);
+  c = FastConfig{};
+  c.candidate_min_count = -1;
+  EXPECT_NE(c.validate().error().message.find("fast.candidate_min_count"), std::string::npos);
 }
 
 }  // namespace

@@ -20,6 +20,8 @@ template <class V>
 void visit_fields(V& v, image::FastConfig& c) {
   v("max_redetect_rounds", c.max_redetect_rounds);
   v("candidate_min_shi_tomasi", c.candidate_min_shi_tomasi);
+  v("candidate_min_count", c.candidate_min_count);
+  v("candidate_floor_shi_tomasi", c.candidate_floor_shi_tomasi);
   v("candidate_border", c.candidate_border);
   v("shi_tomasi_half_box", c.shi_tomasi_half_box);
 }
@@ -141,6 +143,8 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("good_ratio", c.good_ratio);
   v("lost_ratio", c.lost_ratio);
   v("min_coarse_attempted", c.min_coarse_attempted);
+  v("retry_without_coarse", c.retry_without_coarse);
+  v("weak_candidates_below_measurements", c.weak_candidates_below_measurements);
   v("lost_after_bad_frames", c.lost_after_bad_frames);
   v("new_map_after_lost_s", c.new_map_after_lost_s);
   v("min_inliers", c.min_inliers);

@@ -119,9 +119,9 @@ std::shared_ptr<map::FrameFeatures> Tracker::prepare(const cv::Mat& grey, double
   return f;
 }
 
-void Tracker::make_candidates(map::FrameFeatures& f) {
+void Tracker::make_candidates(map::FrameFeatures& f, bool with_weak) {
   if (f.candidates.num_levels > 0) return;
-  detector_.detect_candidates(f.pyramid, f.corners, f.candidates);
+  detector_.detect_candidates(f.pyramid, f.corners, f.candidates, with_weak);
 }
 
 TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
@@ -157,10 +157,13 @@ Tracker::RowTimes Tracker::row_times(double t, double t_previous) const {
   return r;
 }
 
-double Tracker::energy_gate(const map::FrameFeatures& f) const {
+bool Tracker::low_contrast(const map::FrameFeatures& f) const {
   // The corner policy's threshold tells the contrast (energy_gate_min_fast_threshold).
-  return f.corners.thresholds[0] >= config_.energy_gate_min_fast_threshold ? config_.find.max_zmssd_per_energy
-                                                                           : config_.dim_max_zmssd_per_energy;
+  return f.corners.thresholds[0] < config_.energy_gate_min_fast_threshold;
+}
+
+double Tracker::energy_gate(const map::FrameFeatures& f) const {
+  return low_contrast(f) ? config_.dim_max_zmssd_per_energy : config_.find.max_zmssd_per_energy;
 }
 
 Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
@@ -238,71 +241,86 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     }
   }
 
-  // Fine stage: up to fine_max_points, every level.
-  std::vector<size_t> order(cands.size());
-  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-  if (static_cast<int>(order.size()) > config_.fine_max_points) {
-    std::shuffle(order.begin(), order.end(), rng_);
-    order.resize(static_cast<size_t>(config_.fine_max_points));
-    std::sort(order.begin(), order.end());
-  }
-  // The matches whose sub-pixel refinement ran away are mostly wrong (drop_diverged): with that
-  // option the pose is computed without them, and with them only when it fails without.
-  struct Hit {
-    PoseMeasurement m;
-    map::Measurement meas;
-    bool diverged = false;
-  };
-  std::vector<Hit> hits;
-  hits.reserve(order.size());
-  for (size_t k : order) {
-    const auto& c = cands[k];
-    const auto& p = snap.points[c.point];
-    const auto* src = source_of(p);
-    if (!src) continue;
-    ++a.attempted[static_cast<size_t>(c.pred.search_level)];
-    const auto hit = map::find_point(c.pred, p, *src, f, fine_radius, find);
-    if (!hit) continue;
-    hits.push_back({measurement(p.p_w, *hit),
-                    {p.id, hit->uv, hit->level, false},
-                    hit->subpix == image::SubPixStatus::kDiverged});
-  }
-  // Solves the pose from the hits, with or without the diverged ones.
-  auto solve = [&](bool with_diverged) {
-    Attempt b = a;
-    std::vector<PoseMeasurement> ms;
-    std::vector<const map::Measurement*> found;
-    ms.reserve(hits.size());
-    found.reserve(hits.size());
-    for (const Hit& h : hits) {
-      if (h.diverged && !with_diverged) continue;
-      ++b.found[static_cast<size_t>(h.meas.level)];
-      ms.push_back(h.m);
-      found.push_back(&h.meas);
+  // Fine stage: up to fine_max_points, every level, from the attempt so far (its pose; cands
+  // predicted from it).
+  auto fine_stage = [&](const Attempt& start, double radius) {
+    Attempt a = start;
+    std::vector<size_t> order(cands.size());
+    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+    if (static_cast<int>(order.size()) > config_.fine_max_points) {
+      std::shuffle(order.begin(), order.end(), rng_);
+      order.resize(static_cast<size_t>(config_.fine_max_points));
+      std::sort(order.begin(), order.end());
     }
-    const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose, T_previous);
-    b.T_c_w = upd.T_c_w;
-    b.inliers = upd.inliers;
-    std::vector<double> depths;
-    for (size_t i = 0; i < found.size(); ++i) {
-      if (upd.weights[i] <= 0) continue;
-      // Only well-fitting measurements go to the mapper with a keyframe.
-      if (upd.errors[i] <= config_.keyframe_measurement_max_error) b.measurements.push_back(*found[i]);
-      depths.push_back((b.T_c_w * ms[i].p_w).z());
+    // The matches whose sub-pixel refinement ran away are mostly wrong (drop_diverged): with that
+    // option the pose is computed without them, and with them only when it fails without.
+    struct Hit {
+      PoseMeasurement m;
+      map::Measurement meas;
+      bool diverged = false;
+    };
+    std::vector<Hit> hits;
+    hits.reserve(order.size());
+    for (size_t k : order) {
+      const auto& c = cands[k];
+      const auto& p = snap.points[c.point];
+      const auto* src = source_of(p);
+      if (!src) continue;
+      ++a.attempted[static_cast<size_t>(c.pred.search_level)];
+      const auto hit = map::find_point(c.pred, p, *src, f, radius, find);
+      if (!hit) continue;
+      hits.push_back({measurement(p.p_w, *hit),
+                      {p.id, hit->uv, hit->level, false},
+                      hit->subpix == image::SubPixStatus::kDiverged});
     }
-    if (!depths.empty()) b.median_depth = upper_median(depths);
-    b.quality = assess(b, false);
-    return b;
+    // Solves the pose from the hits, with or without the diverged ones.
+    auto solve = [&](bool with_diverged) {
+      Attempt b = a;
+      std::vector<PoseMeasurement> ms;
+      std::vector<const map::Measurement*> found;
+      ms.reserve(hits.size());
+      found.reserve(hits.size());
+      for (const Hit& h : hits) {
+        if (h.diverged && !with_diverged) continue;
+        ++b.found[static_cast<size_t>(h.meas.level)];
+        ms.push_back(h.m);
+        found.push_back(&h.meas);
+      }
+      const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose, T_previous);
+      b.T_c_w = upd.T_c_w;
+      b.inliers = upd.inliers;
+      std::vector<double> depths;
+      for (size_t i = 0; i < found.size(); ++i) {
+        if (upd.weights[i] <= 0) continue;
+        // Only well-fitting measurements go to the mapper with a keyframe.
+        if (upd.errors[i] <= config_.keyframe_measurement_max_error) b.measurements.push_back(*found[i]);
+        depths.push_back((b.T_c_w * ms[i].p_w).z());
+      }
+      if (!depths.empty()) b.median_depth = upper_median(depths);
+        b.quality = assess(b, false);
+      return b;
+    };
+    const bool drop = config_.drop_diverged;
+    Attempt best = solve(!drop);
+    if (drop && best.quality != TrackingStatus::kGood) {
+      // Not GOOD without them: the diverged matches may be what carries a hard frame (blur, noise).
+      Attempt with = solve(true);
+      if (rank(with.quality) > rank(best.quality)) best = std::move(with);
+    }
+    return best;
   };
-  const bool drop = config_.drop_diverged;
-  Attempt best = solve(!drop);
-  if (drop && best.quality != TrackingStatus::kGood) {
-    // Not GOOD without them: the diverged matches may be what carries a hard frame (blur, noise).
-    Attempt with = solve(true);
-    if (rank(with.quality) > rank(best.quality)) best = std::move(with);
+  Attempt fine = fine_stage(a, fine_radius);
+  if (fine.coarse && fine.quality != TrackingStatus::kGood && config_.retry_without_coarse && !low_contrast(f)) {
+    // The coarse pose rests on few matches of the coarse levels; when the fine stage from it is
+    // not GOOD, the fine stage from the prediction (full radius) may be (braking close to an
+    // obstacle: the coarse levels find 2 of 27 points).
+    Attempt plain;
+    plain.T_c_w = T_pred;
+    predict_all(T_pred);
+    Attempt other = fine_stage(plain, config_.fine_radius_px);
+    if (rank(other.quality) > rank(fine.quality)) fine = std::move(other);
   }
-  a = std::move(best);
-  return a;
+  return fine;
 }
 
 bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const {
@@ -534,7 +552,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   r.measurements = a.measurements;
 
   if (want_keyframe(*snap, *frame, a)) {
-    make_candidates(*frame);
+    make_candidates(*frame, !low_contrast(*frame) && static_cast<int>(a.measurements.size()) < config_.weak_candidates_below_measurements);
     map::KeyFrameProposal kp;
     kp.features = frame;
     kp.T_c_w = a.T_c_w;

@@ -90,7 +90,7 @@ class CornerDetector {
 
   /// Mapper candidates of a keyframe (FastDetector::detect_candidates).
   void detect_candidates(const image::ImagePyramid& pyramid, const image::FrameCorners& corners,
-                         image::FrameCandidates& out);
+                         image::FrameCandidates& out, bool with_weak = false);
 
   /// The paper's least_num test for the adaptive policy (AdaptiveThresholds::is_keyframe_candidate);
   /// true for the other schemes, which have no such test.

@@ -82,6 +82,15 @@ struct FastConfig {
   /// Mapper candidates need a Shi-Tomasi score (shi_tomasi.hpp units) strictly above this.
   /// PTAM: MapMaker.CandidateMinShiTomasiScore = 70.
   double candidate_min_shi_tomasi = 70.0;
+  /// Weak candidates (PTAM: none; 0 = off), for the keyframes that ask for them
+  /// (detect_candidates' with_weak; the tracker asks when a keyframe measured few points, see
+  /// TrackerConfig::weak_candidates_below_measurements): where fewer than candidate_min_count
+  /// corners of level 0 (a quarter of that per level down) pass candidate_min_shi_tomasi, the
+  /// best-scoring ones above candidate_floor_shi_tomasi make up the count. A bare wall close
+  /// ahead has 0-27 strong corners at level 0 (simulated atrium corner approach: 546 -> 647 of
+  /// 647 frames, ATE 2.3 -> 0.26-0.35 % of the path; README).
+  int candidate_min_count = 200;
+  double candidate_floor_shi_tomasi = 20.0;
   /// Mapper candidates must lie at least this many pixels inside the level image
   /// (PTAM: in_image_with_border(10)). >= kShiTomasiHalfBox + 1.
   int candidate_border = 10;
@@ -122,6 +131,7 @@ struct Candidate {
   Corner pos;               ///< level pixels
   int fast_score = 0;       ///< fast_score() at pos
   double shi_tomasi = 0.0;  ///< shi_tomasi_score() at pos
+  bool weak = false;        ///< below candidate_min_shi_tomasi: admitted by candidate_min_count
 };
 
 /// Mapper candidates of one frame, per level, in (y, x) order.
@@ -151,8 +161,9 @@ class FastDetector {
   /// 8-neighbour corners (ties: the first in (y, x) order wins, so a plateau keeps one corner;
   /// PTAM/Rosten keep every tied corner, OpenCV's own suppression keeps none), at least
   /// candidate_border pixels inside the image and with Shi-Tomasi score >
-  /// candidate_min_shi_tomasi. Called for keyframes only.
-  void detect_candidates(const ImagePyramid& pyramid, const FrameCorners& corners, FrameCandidates& out);
+  /// candidate_min_shi_tomasi (with_weak: see candidate_min_count). Called for keyframes only.
+  void detect_candidates(const ImagePyramid& pyramid, const FrameCorners& corners, FrameCandidates& out,
+                         bool with_weak = false);
 
   const FastConfig& config() const { return config_; }
   ThresholdPolicy& policy() { return *policy_; }

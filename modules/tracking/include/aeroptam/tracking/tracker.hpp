@@ -95,6 +95,17 @@ struct TrackerConfig {
   double good_ratio = 0.3;
   double lost_ratio = 0.13;
   int min_coarse_attempted = 10;
+  /// When the fine stage after a coarse stage is not GOOD, it runs again from the motion model's
+  /// prediction (full fine radius) and that attempt is kept if its quality is better (PTAM: the
+  /// coarse pose only). The coarse pose rests on the few matches of the coarse levels: braking
+  /// close to a chair they find 2 of 27 points and the fine stage from there loses the frame
+  /// (simulated chair approach 469-475 -> 545-551 of 584 frames, pillars pass 754 of 754; README).
+  bool retry_without_coarse = true;
+  /// A keyframe that measured fewer map points than this gets weak mapper candidates too
+  /// (fast.candidate_min_count): it is the one that needs new points. The busy views keep PTAM's
+  /// rule (simulated hallway corridor with weak candidates in every keyframe: 644-700 of 706
+  /// frames; with this rule 706).
+  int weak_candidates_below_measurements = 120;
   /// Consecutive BAD frames before the tracker declares itself lost (PTAM: 3).
   int lost_after_bad_frames = 3;
   /// Lost and not relocalised for this long (seconds of input time): initialise a new map from
@@ -226,11 +237,14 @@ class Tracker {
   /// The energy gate's ratio for this frame's matches (energy_gate_min_fast_threshold chooses
   /// between find.max_zmssd_per_energy and dim_max_zmssd_per_energy; 0 = no gate).
   double energy_gate(const map::FrameFeatures& f) const;
+  /// Below energy_gate_min_fast_threshold: low contrast (dim light), where noise is much of the
+  /// fine levels' matches and of a weak corner's score.
+  bool low_contrast(const map::FrameFeatures& f) const;
   /// Tries the poses in order; fills r and returns true for the first that tracks GOOD.
   bool relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
                   FrameResult& r);
   bool want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
-  void make_candidates(map::FrameFeatures& f);
+  void make_candidates(map::FrameFeatures& f, bool with_weak = false);
   std::vector<std::pair<double, SE3>> backfill(const map::MapSnapshot& snap, const TrailHistory& h,
                                                bool with_second_view) const;
 
