@@ -120,6 +120,16 @@ void expect_tracked_accurately(const RunResult& r, const std::filesystem::path& 
   EXPECT_LT(err->ate.rmse, max_ate * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
 }
 
+// A whole normal-light flight of `frames` frames: one map from initialisation to the end, within
+// the targets (>= 98 % tracked, ATE <= 0.5 % of the path).
+void expect_whole_flight_on_one_map(const std::string& scene, const std::string& flight, int frames) {
+  const auto seq = simulated(flight, frames, {}, sim::LightMode::kNormal, scene);
+  const auto r = run_system(seq, deterministic_config());
+  ASSERT_EQ(r.frames, frames);
+  EXPECT_EQ(r.maps, 1);
+  expect_tracked_accurately(r, seq, 0.98, 0.005);
+}
+
 TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
   const auto seq = simulated("survey", 240);
   const auto r = run_system(seq, deterministic_config());
@@ -136,11 +146,7 @@ TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
 // without them 683 frames, 2.0 % (lost in the turn, then DODGY on ~20 points along the side
 // corridor with no keyframe).
 TEST(SystemSim, KeyframesTakenWhileTurningCarryTheMapRoundTheHallwayCorner) {
-  const auto seq = simulated("corridor-corner", 706, {}, sim::LightMode::kNormal, "hallway");
-  const auto r = run_system(seq, deterministic_config());
-  ASSERT_EQ(r.frames, 706);
-  EXPECT_EQ(r.maps, 1);
-  expect_tracked_accurately(r, seq, 0.98, 0.005);
+  expect_whole_flight_on_one_map("hallway", "corridor-corner", 706);
 }
 
 // The whole atrium corner approach: it ends hovering 0.45 m from a bare wall whose keyframes have
@@ -149,11 +155,7 @@ TEST(SystemSim, KeyframesTakenWhileTurningCarryTheMapRoundTheHallwayCorner) {
 // Measured: 647 of 647 frames, ATE 0.35 % of the path (tracker seeds 2, 3: 0.29, 0.26 %); without
 // them 546 frames, 2.3 % (lost at the wall, then a new map).
 TEST(SystemSim, WeakCandidatesCarryTheMapUpToTheBareWallOfTheAtriumCorner) {
-  const auto seq = simulated("corner-approach", 647, {}, sim::LightMode::kNormal, "atrium");
-  const auto r = run_system(seq, deterministic_config());
-  ASSERT_EQ(r.frames, 647);
-  EXPECT_EQ(r.maps, 1);
-  expect_tracked_accurately(r, seq, 0.98, 0.005);
+  expect_whole_flight_on_one_map("atrium", "corner-approach", 647);
 }
 
 // The whole chair approach: braking to a hover 0.4 m from a chair back, the coarse stage finds a
