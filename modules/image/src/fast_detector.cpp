@@ -172,11 +172,12 @@ void FastDetector::detect_candidates(const ImagePyramid& pyramid, const FrameCor
       }
       if (!maximal) continue;
       const double st = shi_tomasi_score(im, c.x, c.y, config_.shi_tomasi_half_box);
-      if (st > floor) list.push_back({c, s, st, !(st > config_.candidate_min_shi_tomasi)});
+      if (st > floor) list.push_back({c, s, st});
     }
     if (fill) {
       // The strong ones, made up to the level's count by the best weak ones (ties at the cut kept).
-      const std::ptrdiff_t strong = std::count_if(list.begin(), list.end(), [](const Candidate& k) { return !k.weak; });
+      auto weak = [&](const Candidate& k) { return !(k.shi_tomasi > config_.candidate_min_shi_tomasi); };
+      const std::ptrdiff_t strong = std::ssize(list) - std::count_if(list.begin(), list.end(), weak);
       const std::ptrdiff_t want = std::max(1, config_.candidate_min_count >> (2 * l));
       const std::ptrdiff_t keep = std::max(strong, std::min(want, std::ssize(list)));
       if (keep < std::ssize(list)) {
@@ -184,7 +185,7 @@ void FastDetector::detect_candidates(const ImagePyramid& pyramid, const FrameCor
         std::transform(list.begin(), list.end(), st.begin(), [](const Candidate& k) { return k.shi_tomasi; });
         std::nth_element(st.begin(), st.begin() + (keep - 1), st.end(), std::greater<>());
         const double cut = st[static_cast<std::size_t>(keep - 1)];
-        std::erase_if(list, [&](const Candidate& k) { return k.weak && k.shi_tomasi < cut; });
+        std::erase_if(list, [&](const Candidate& k) { return weak(k) && k.shi_tomasi < cut; });
       }
     }
   }

@@ -272,15 +272,12 @@ TEST(FastDetector, WeakCandidatesMakeUpTheCountWithTheBestWeakCorners) {
   const auto& s0 = strong.levels[0];
   const auto& a0 = all.levels[0];
   ASSERT_FALSE(s0.empty());
-  for (const Candidate& c : s0) {
-    EXPECT_GT(c.shi_tomasi, cfg.candidate_min_shi_tomasi);
-    EXPECT_FALSE(c.weak);
-  }
+  auto weak = [&](const Candidate& c) { return !(c.shi_tomasi > cfg.candidate_min_shi_tomasi); };
+  for (const Candidate& c : s0) EXPECT_FALSE(weak(c));
   int n_weak = 0;
   for (const Candidate& c : a0) {
     EXPECT_GT(c.shi_tomasi, cfg.candidate_floor_shi_tomasi);
-    EXPECT_EQ(c.weak, !(c.shi_tomasi > cfg.candidate_min_shi_tomasi));
-    n_weak += c.weak ? 1 : 0;
+    n_weak += weak(c) ? 1 : 0;
   }
   ASSERT_GE(n_weak, 4) << "the faint squares give weak corners";
   EXPECT_EQ(a0.size(), s0.size() + static_cast<std::size_t>(n_weak));
@@ -294,13 +291,13 @@ TEST(FastDetector, WeakCandidatesMakeUpTheCountWithTheBestWeakCorners) {
   ASSERT_GE(m0.size(), s0.size() + 3);
   double weakest_kept = 1e300;
   for (const Candidate& c : m0)
-    if (c.weak) weakest_kept = std::min(weakest_kept, c.shi_tomasi);
+    if (weak(c)) weakest_kept = std::min(weakest_kept, c.shi_tomasi);
   std::size_t dropped = 0;
   for (const Candidate& c : a0) {
     const bool kept = std::any_of(m0.begin(), m0.end(), [&](const Candidate& k) { return k.pos.x == c.pos.x && k.pos.y == c.pos.y; });
     if (kept) continue;
     ++dropped;
-    EXPECT_TRUE(c.weak);
+    EXPECT_TRUE(weak(c));
     EXPECT_LT(c.shi_tomasi, weakest_kept);
   }
   EXPECT_EQ(dropped + m0.size(), a0.size());

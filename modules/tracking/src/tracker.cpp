@@ -297,7 +297,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
         depths.push_back((b.T_c_w * ms[i].p_w).z());
       }
       if (!depths.empty()) b.median_depth = upper_median(depths);
-        b.quality = assess(b, false);
+      b.quality = assess(b, false);
       return b;
     };
     const bool drop = config_.drop_diverged;

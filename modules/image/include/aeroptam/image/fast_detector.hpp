@@ -131,7 +131,6 @@ struct Candidate {
   Corner pos;               ///< level pixels
   int fast_score = 0;       ///< fast_score() at pos
   double shi_tomasi = 0.0;  ///< shi_tomasi_score() at pos
-  bool weak = false;        ///< below candidate_min_shi_tomasi: admitted by candidate_min_count
 };
 
 /// Mapper candidates of one frame, per level, in (y, x) order.

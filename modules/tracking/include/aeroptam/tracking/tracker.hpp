@@ -100,11 +100,14 @@ struct TrackerConfig {
   /// coarse pose only). The coarse pose rests on the few matches of the coarse levels: braking
   /// close to a chair they find 2 of 27 points and the fine stage from there loses the frame
   /// (simulated chair approach 469-475 -> 545-551 of 584 frames, pillars pass 754 of 754; README).
+  /// Not on low-contrast frames (energy_gate_min_fast_threshold): there it cost the dim pillars
+  /// pass 654 -> 431 frames.
   bool retry_without_coarse = true;
   /// A keyframe that measured fewer map points than this gets weak mapper candidates too
   /// (fast.candidate_min_count): it is the one that needs new points. The busy views keep PTAM's
   /// rule (simulated hallway corridor with weak candidates in every keyframe: 644-700 of 706
-  /// frames; with this rule 706).
+  /// frames; with this rule 706). Not on low-contrast frames, where noise is much of a weak
+  /// corner's score (dim corridor corner 6.1 -> 7.6 % with them).
   int weak_candidates_below_measurements = 120;
   /// Consecutive BAD frames before the tracker declares itself lost (PTAM: 3).
   int lost_after_bad_frames = 3;
