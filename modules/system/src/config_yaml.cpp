@@ -144,6 +144,10 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("lost_ratio", c.lost_ratio);
   v("min_coarse_attempted", c.min_coarse_attempted);
   v("retry_without_coarse", c.retry_without_coarse);
+  v("consistent_min_inliers", c.consistent_min_inliers);
+  v("consistent_min_fraction", c.consistent_min_fraction);
+  v("coarse_min_previous_ratio", c.coarse_min_previous_ratio);
+  v("coarse_blind_max_speed", c.coarse_blind_max_speed);
   v("weak_candidates_below_measurements", c.weak_candidates_below_measurements);
   v("lost_after_bad_frames", c.lost_after_bad_frames);
   v("new_map_after_lost_s", c.new_map_after_lost_s);

@@ -45,6 +45,10 @@ Status TrackerConfig::validate() const {
   if (!(rolling_shutter_readout_s >= 0 && rolling_shutter_readout_s < 1))
     return make_error("", "rolling_shutter_readout_s", "expected seconds in [0, 1) (0 = global shutter)");
   if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = PTAM's zero velocity only)");
+  if (consistent_min_inliers < 0 || !(consistent_min_fraction > 0 && consistent_min_fraction <= 1))
+    return make_error("", "consistent_min_inliers", "expected consistent_min_inliers >= 0 (0 = off) and consistent_min_fraction in (0, 1]");
+  if (!(coarse_min_previous_ratio >= 0 && coarse_min_previous_ratio <= 1) || !(coarse_blind_max_speed >= 0))
+    return make_error("", "coarse_min_previous_ratio", "expected coarse_min_previous_ratio in [0, 1] (0 = off) and coarse_blind_max_speed >= 0");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
   if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
   if (!(keyframe_turn_deg >= 0 && keyframe_turn_deg < 180)) return make_error("", "keyframe_turn_deg", "expected degrees in [0, 180) (0 = off)");
@@ -101,6 +105,7 @@ void Tracker::reset() {
   lost_ = false;
   bad_frames_ = 0;
   velocity_ = Vec6::Zero();
+  previous_coarse_ratio_ = 1.0;
   pose_t_.reset();
   initialiser_.reset();
   init_history_ = {};
@@ -125,14 +130,10 @@ void Tracker::make_candidates(map::FrameFeatures& f, bool with_weak) {
 }
 
 TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
-  int att = 0, fnd = 0, att_c = 0, fnd_c = 0;
+  int att = 0, fnd = 0;
   for (int l = 0; l < map::kLevels; ++l) {
     att += a.attempted[static_cast<size_t>(l)];
     fnd += a.found[static_cast<size_t>(l)];
-    if (l >= 2) {
-      att_c += a.attempted[static_cast<size_t>(l)];
-      fnd_c += a.found[static_cast<size_t>(l)];
-    }
   }
   if (att == 0 || a.inliers < config_.min_inliers) return TrackingStatus::kLost;
   const double ratio = static_cast<double>(a.inliers) / att;
@@ -140,12 +141,24 @@ TrackingStatus Tracker::assess(const Attempt& a, bool strict) const {
   // found, so the ratios fall while hundreds of inliers still pin the pose down: enough inliers
   // overrule the ratios (points that disagree with the pose get zero Tukey weight, so a wrong
   // pose cannot collect them).
+  // Fewer inliers that nearly all of the found matches agree with keep the frame from BAD
+  // (consistent_min_inliers): the coarse levels of a view next to an obstacle find little.
   // A relocalisation hypothesis must pass PTAM's ratio test itself (strict).
   const bool many = !strict && a.inliers >= config_.good_min_inliers;
-  if (!many && att_c > config_.min_coarse_attempted && static_cast<double>(fnd_c) / att_c < config_.lost_ratio)
-    return TrackingStatus::kLost;
+  const bool consistent = !strict && config_.consistent_min_inliers > 0 && a.inliers >= config_.consistent_min_inliers &&
+                          a.inliers >= config_.consistent_min_fraction * fnd;
+  if (!many && !consistent && coarse_ratio(a) < config_.lost_ratio) return TrackingStatus::kLost;
   if (ratio > config_.good_ratio || many) return TrackingStatus::kGood;
   return TrackingStatus::kDodgy;
+}
+
+double Tracker::coarse_ratio(const Attempt& a) const {
+  int att_c = 0, fnd_c = 0;
+  for (int l = 2; l < map::kLevels; ++l) {
+    att_c += a.attempted[static_cast<size_t>(l)];
+    fnd_c += a.found[static_cast<size_t>(l)];
+  }
+  return att_c > config_.min_coarse_attempted ? static_cast<double>(fnd_c) / att_c : 1.0;
 }
 
 Tracker::RowTimes Tracker::row_times(double t, double t_previous) const {
@@ -200,7 +213,11 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   const double speed = velocity_.head<3>().norm() / std::max(1e-9, snap.keyframes.empty() ? 1.0 : snap.keyframes.back().depth_mean) +
                        velocity_.tail<3>().norm();
   double fine_radius = config_.fine_radius_px;
-  if (speed > config_.coarse_speed_threshold || after_recovery) {
+  // Coarse levels that did not see the map on the last tracked frame, at a speed the fine stage
+  // can follow: no coarse stage (coarse_min_previous_ratio).
+  const bool coarse_blind = !after_recovery && previous_coarse_ratio_ < config_.coarse_min_previous_ratio &&
+                            speed < config_.coarse_blind_max_speed;
+  if ((speed > config_.coarse_speed_threshold && !coarse_blind) || after_recovery) {
     std::vector<size_t> coarse;
     for (size_t k = 0; k < cands.size(); ++k) {
       if (cands[k].pred.search_level >= std::max(0, levels - 2)) coarse.push_back(k);
@@ -364,6 +381,7 @@ bool Tracker::relocalise(const map::MapSnapshot& snap, const map::FrameFeatures&
     if (assess(a, true) != TrackingStatus::kGood) continue;
     lost_ = false;
     bad_frames_ = 0;
+    previous_coarse_ratio_ = coarse_ratio(a);
     T_c_w_ = a.T_c_w;
     pose_t_ = frame.t;
     r.status = TrackingStatus::kGood;
@@ -542,6 +560,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     return r;
   }
   bad_frames_ = 0;
+  previous_coarse_ratio_ = coarse_ratio(a);
   const Vec6 delta = (a.T_c_w * T_c_w_.inverse()).log();
   velocity_ = config_.velocity_decay * (0.5 * delta + 0.5 * velocity_);
   T_c_w_ = a.T_c_w;

@@ -121,6 +121,24 @@ struct TrackerConfig {
   int min_inliers = 12;
   /// This many inliers make a frame GOOD whatever the ratios (occlusion near an obstacle).
   int good_min_inliers = 80;
+  /// Consistent matches: a frame whose pose update kept at least consistent_min_inliers inliers,
+  /// and at least consistent_min_fraction of the matches found, is not BAD whatever the coarse
+  /// levels' ratio (0 = off; PTAM: the ratio decides). Turning next to an obstacle the coarse
+  /// levels find 3-12 % of their points while 60-80 fine-level matches agree with the pose (a wrong
+  /// pose leaves most matches outliers: the office clip's lost frames keep 40-50 %). Simulated chair
+  /// approach: 551 -> 582-584 of 584 frames with coarse_min_previous_ratio (README, tracker study).
+  int consistent_min_inliers = 50;
+  double consistent_min_fraction = 0.75;
+  /// The coarse stage is skipped when the last tracked frame's coarse levels found fewer than
+  /// coarse_min_previous_ratio of their attempts and the motion is slower than
+  /// coarse_blind_max_speed (the units of coarse_speed_threshold: rotation in rad per frame plus
+  /// translation over the scene depth per frame), 0 = off. A coarse stage on levels that do not
+  /// see the map rests on a handful of matches and its pose loses the frame (the chair approach's
+  /// turn 0.4 m from the chair back); at the real office clip's 6.4 Hz the motion per frame is
+  /// 0.03-0.08 and the coarse stage is needed whatever its levels find (without the speed limit
+  /// 102-123 -> 102-107 of 147 frames).
+  double coarse_min_previous_ratio = 0.2;
+  double coarse_blind_max_speed = 0.02;
   /// Keyframes: tracking GOOD, at least this many frames since the last keyframe (PTAM 20,
   /// tum_ardrone 10), mapper queue below its limit, and distance to the nearest keyframe / mean
   /// depth above keyframe_distance_ratio.
@@ -228,6 +246,8 @@ class Tracker {
   Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
                      bool after_recovery);
   TrackingStatus assess(const Attempt& a, bool strict) const;
+  /// Found / attempted on the two coarsest levels; 1 when they attempted min_coarse_attempted or fewer.
+  double coarse_ratio(const Attempt& a) const;
   /// Rolling shutter: a pixel's row time (PoseMeasurement::row_time) for a frame at t whose pose
   /// update runs against the pose of t_previous; zero everywhere for a global shutter.
   struct RowTimes {
@@ -274,6 +294,7 @@ class Tracker {
   std::optional<double> pose_t_;
   image::SmallBlurryImage previous_sbi_;  // the last frame's thumbnail (rotation estimator)
   Vec6 velocity_ = Vec6::Zero();  // log(T_k T_{k-1}^-1), decayed
+  double previous_coarse_ratio_ = 1.0;  // the last tracked frame's coarse_ratio()
 };
 
 }  // namespace aeroptam::tracking
