@@ -45,10 +45,12 @@ Status TrackerConfig::validate() const {
   if (!(rolling_shutter_readout_s >= 0 && rolling_shutter_readout_s < 1))
     return make_error("", "rolling_shutter_readout_s", "expected seconds in [0, 1) (0 = global shutter)");
   if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = PTAM's zero velocity only)");
-  if (consistent_min_inliers < 0 || !(consistent_min_fraction > 0 && consistent_min_fraction <= 1))
-    return make_error("", "consistent_min_inliers", "expected consistent_min_inliers >= 0 (0 = off) and consistent_min_fraction in (0, 1]");
-  if (!(coarse_min_previous_ratio >= 0 && coarse_min_previous_ratio <= 1) || !(coarse_blind_max_speed >= 0))
-    return make_error("", "coarse_min_previous_ratio", "expected coarse_min_previous_ratio in [0, 1] (0 = off) and coarse_blind_max_speed >= 0");
+  if (consistent_min_inliers < 0) return make_error("", "consistent_min_inliers", "expected >= 0 (0 = off)");
+  if (!(consistent_min_fraction > 0 && consistent_min_fraction <= 1))
+    return make_error("", "consistent_min_fraction", "expected a fraction in (0, 1]");
+  if (!(coarse_min_previous_ratio >= 0 && coarse_min_previous_ratio <= 1))
+    return make_error("", "coarse_min_previous_ratio", "expected a fraction in [0, 1] (0 = off)");
+  if (!(coarse_blind_max_speed >= 0)) return make_error("", "coarse_blind_max_speed", "expected >= 0");
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
   if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
   if (!(keyframe_turn_deg >= 0 && keyframe_turn_deg < 180)) return make_error("", "keyframe_turn_deg", "expected degrees in [0, 180) (0 = off)");

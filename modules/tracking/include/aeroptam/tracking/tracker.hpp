@@ -136,7 +136,7 @@ struct TrackerConfig {
   /// see the map rests on a handful of matches and its pose loses the frame (the chair approach's
   /// turn 0.4 m from the chair back); at the real office clip's 6.4 Hz the motion per frame is
   /// 0.03-0.08 and the coarse stage is needed whatever its levels find (without the speed limit
-  /// 102-123 -> 102-107 of 147 frames).
+  /// 119-123 -> 102-123 of 147 frames over three tracker seeds).
   double coarse_min_previous_ratio = 0.2;
   double coarse_blind_max_speed = 0.02;
   /// Keyframes: tracking GOOD, at least this many frames since the last keyframe (PTAM 20,
