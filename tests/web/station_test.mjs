@@ -386,23 +386,27 @@ async function browserChecks(page) {
   // The warning banner while the drone approaches the chairs, then clears.
   // The approach starts at t = 4 s of the flight (run_station_test.sh renders it); a banner before
   // that (just after map initialisation, hovering) is not the one this check is about.
-  const warned = await waitUntil(page, (tMin) => document.getElementById('warning-banner')?.dataset.active === 'true'
-    && (window.__station?.state?.t ?? 0) >= tMin, APPROACH_START_S, 40_000);
+  // The banner is read in the same evaluation that sees it active: a warning may last less than a
+  // second (the approach's warnings come and go as the obstacle's cluster changes), and a later
+  // evaluation can find it cleared.
+  const bannerHandle = await page.waitForFunction((tMin) => {
+    const el = document.getElementById('warning-banner');
+    if (el?.dataset.active !== 'true' || (window.__station?.state?.t ?? 0) < tMin) return false;
+    const r = el.getBoundingClientRect();
+    const cs = getComputedStyle(el);
+    return {
+      text: el.textContent, width: r.width, height: r.height, vw: window.innerWidth,
+      bg: cs.backgroundColor, fontSize: parseFloat(cs.fontSize), hidden: el.hidden,
+      warnRows: document.querySelectorAll('#obstacles tbody tr.warn').length,
+    };
+  }, APPROACH_START_S, { timeout: 40_000, polling: 100 }).catch(() => null);
+  const warned = bannerHandle !== null;
   snap = await snapshot(page);
   check('warning banner becomes active during the approach', warned, JSON.stringify(snap));
   if (warned) {
+    const banner = await bannerHandle.jsonValue();
     await page.screenshot({ path: path.join(ARTIFACTS, 'station_warning.png'), fullPage: true });
     log(`screenshot ${path.join(ARTIFACTS, 'station_warning.png')}`);
-    const banner = await page.evaluate(() => {
-      const el = document.getElementById('warning-banner');
-      const r = el.getBoundingClientRect();
-      const cs = getComputedStyle(el);
-      return {
-        text: el.textContent, width: r.width, height: r.height, vw: window.innerWidth,
-        bg: cs.backgroundColor, fontSize: parseFloat(cs.fontSize), hidden: el.hidden,
-        warnRows: document.querySelectorAll('#obstacles tbody tr.warn').length,
-      };
-    });
     check('banner text names the obstacle, its distance and TTC',
       /OBSTACLE \d+: \d+\.\d+ (map units|m), TTC (\d+\.\d|–) s/.test(banner.text), JSON.stringify(banner.text));
     const rgb = (/rgba?\((\d+), (\d+), (\d+)/.exec(banner.bg) || []).slice(1).map(Number);
