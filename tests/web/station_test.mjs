@@ -283,13 +283,18 @@ const snapshot = (page) => page.evaluate(() => {
   };
 });
 
-async function waitUntil(page, fn, arg, timeoutMs) {
+// The first truthy value fn returns in the page (polled every 100 ms), or null after timeoutMs.
+async function waitForValue(page, fn, arg, timeoutMs) {
   try {
-    await page.waitForFunction(fn, arg, { timeout: timeoutMs, polling: 100 });
-    return true;
+    const handle = await page.waitForFunction(fn, arg, { timeout: timeoutMs, polling: 100 });
+    return await handle.jsonValue();
   } catch {
-    return false;
+    return null;
   }
+}
+
+async function waitUntil(page, fn, arg, timeoutMs) {
+  return (await waitForValue(page, fn, arg, timeoutMs)) !== null;
 }
 
 const frameNow = (page) => page.evaluate(() => window.__station?.state?.frame ?? null);
@@ -389,7 +394,7 @@ async function browserChecks(page) {
   // The banner is read in the same evaluation that sees it active: a warning may last less than a
   // second (the approach's warnings come and go as the obstacle's cluster changes), and a later
   // evaluation can find it cleared.
-  const bannerHandle = await page.waitForFunction((tMin) => {
+  const banner = await waitForValue(page, (tMin) => {
     const el = document.getElementById('warning-banner');
     if (el?.dataset.active !== 'true' || (window.__station?.state?.t ?? 0) < tMin) return false;
     const r = el.getBoundingClientRect();
@@ -399,12 +404,11 @@ async function browserChecks(page) {
       bg: cs.backgroundColor, fontSize: parseFloat(cs.fontSize), hidden: el.hidden,
       warnRows: document.querySelectorAll('#obstacles tbody tr.warn').length,
     };
-  }, APPROACH_START_S, { timeout: 40_000, polling: 100 }).catch(() => null);
-  const warned = bannerHandle !== null;
+  }, APPROACH_START_S, 40_000);
+  const warned = banner !== null;
   snap = await snapshot(page);
   check('warning banner becomes active during the approach', warned, JSON.stringify(snap));
   if (warned) {
-    const banner = await bannerHandle.jsonValue();
     await page.screenshot({ path: path.join(ARTIFACTS, 'station_warning.png'), fullPage: true });
     log(`screenshot ${path.join(ARTIFACTS, 'station_warning.png')}`);
     check('banner text names the obstacle, its distance and TTC',
