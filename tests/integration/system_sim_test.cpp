@@ -173,6 +173,20 @@ TEST(SystemSim, ConsistentMatchesAndNoBlindCoarseStageCarryTheChairApproachThrou
   expect_whole_flight_on_one_map("meeting-room", "approach-chairs", 584, 3);
 }
 
+// The whole desk pass: a 90-degree turn on the spot towards the desks leaves the map with no
+// baseline; tracking is lost and a new map starts as the drone slides along the desks. The join
+// takes the rotation over the lost frames from matched corners and the unit from the old map's
+// points in the new first view. Measured (tracker seed 1): 583 frames tracked (the CLI poses 634,
+// with the new map's initialisation frames), 2 maps, ATE 2.25 % of the path (the CLI, seeds 2, 3:
+// 1.2, 2.5 %); with the thumbnail rotation and the two views' depths 16.6 % (12.4, 13.6 %).
+TEST(SystemSim, TheNewMapAfterTheTurnToTheDesksJoinsTheOldOneInItsScene) {
+  const auto seq = simulated("pass-desks", 667, {}, sim::LightMode::kNormal, "meeting-room");
+  const auto r = run_system(seq, deterministic_config());
+  ASSERT_EQ(r.frames, 667);
+  EXPECT_EQ(r.maps, 2);
+  expect_tracked_accurately(r, seq, 0.9, 0.035);
+}
+
 // The three tracker options that are off by default (README, issue 4): each must still track the
 // survey from initialisation to the end; dropping the matches whose sub-pixel refinement ran away
 // and the energy gate must make it more accurate than the default's 0.71 %.

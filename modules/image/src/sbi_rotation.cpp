@@ -20,7 +20,10 @@ SO3 rotation_from_se2(const Camera& camera, double angle, const Vec2& translatio
     const Vec2 uv_cur = thumb_scale * (x_cur + Vec2(0.5, 0.5)) - Vec2(0.5, 0.5);
     M += camera.unproject(uv_cur) * camera.unproject(uv_ref).transpose();
   }
-  // Kabsch: the rotation maximising sum b_cur . R b_ref.
+  return rotation_from_correlation(M);
+}
+
+SO3 rotation_from_correlation(const Mat3& M) {
   Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 D = Mat3::Identity();
   if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;

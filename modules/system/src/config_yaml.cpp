@@ -194,6 +194,7 @@ void visit_fields(V& v, SystemConfig& c) {
   v("deterministic", c.deterministic);
   v("pace_to_mapper", c.pace_to_mapper);
   v("perception_enabled", c.perception_enabled);
+  v("junction_corner_rotation", c.junction_corner_rotation);
   v.section("tracker", [&](auto& sub) { visit_fields(sub, c.tracker); });
   v.section("mapper", [&](auto& sub) { visit_fields(sub, c.mapper); });
   v.section("relocaliser", [&](auto& sub) { visit_fields(sub, c.relocaliser); });

@@ -2,13 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+
+#include "aeroptam/core/median.hpp"
 
 namespace aeroptam::system {
 
 OldMapEnd old_map_end(const std::deque<TrackedPose>& recent) {
   const TrackedPose& first = recent.front();
   const TrackedPose& last = recent.back();
-  OldMapEnd end{last.T_w_c, last.t, last.depth, std::nullopt, std::nullopt};
+  OldMapEnd end{last.T_w_c, last.t, last.depth, std::nullopt, std::nullopt, {}};
   auto velocity = [](const TrackedPose& a, const TrackedPose& b) -> std::optional<Vec3> {
     if (!(b.t > a.t)) return std::nullopt;
     return Vec3((b.T_w_c.translation() - a.T_w_c.translation()) / (b.t - a.t));
@@ -47,10 +50,21 @@ Sim3 join_new_map(const OldMapEnd& o, const NewMapStart& n, const JunctionConfig
     const double change = o.depth > 0 && n.depth0 > 0 ? s_speed / s : 1.0;
     if (change <= config.max_relative_speed_change && change >= 1.0 / config.max_relative_speed_change) s = s_speed;
   }
-  // Rotation: the thumbnails' chain unless the translation's parallax dominated it.
+  // Rotation: the chain over the untracked frames unless the translation's parallax dominated it.
   const bool rotation_seen = o.depth > 0 && moved_w.norm() < config.max_translation_depth_ratio * o.depth;
   const SO3 R_clast_c0 = rotation_seen ? n.R_c0_clast.inverse() : SO3();
   const Vec3 d_clast = o.T_w_c.so3().inverse() * moved_w;
+  // Unit from the old scene in the new first view, where the old map has enough of it.
+  if (config.view_min_points > 0 && n.depth0 > 0) {
+    const SE3 T_c0_wold = (o.T_w_c * SE3(R_clast_c0, d_clast)).inverse();
+    const double min_cos = std::cos(config.view_cone_deg * std::numbers::pi / 180.0);
+    std::vector<double> depths;
+    for (const Vec3& p : o.points_w) {
+      const Vec3 p_c = T_c0_wold * p;
+      if (p_c.z() > 0 && p_c.z() > min_cos * p_c.norm()) depths.push_back(p_c.z());
+    }
+    if (static_cast<int>(depths.size()) >= config.view_min_points) s = upper_median(depths) / n.depth0;
+  }
   return Sim3(o.T_w_c) * Sim3(1.0, R_clast_c0, d_clast) * Sim3(s, SO3(), Vec3::Zero()) * Sim3(n.T_c0_w);
 }
 

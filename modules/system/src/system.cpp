@@ -1,6 +1,7 @@
 #include "aeroptam/system/system.hpp"
 
 #include "aeroptam/core/median.hpp"
+#include "aeroptam/image/corner_rotation.hpp"
 #include "aeroptam/image/sbi_rotation.hpp"
 
 namespace aeroptam::system {
@@ -41,7 +42,7 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
   }
   auto result = tracker_->track(features, candidates);
   if (result.relocalised) ++relocalisations_;
-  chain_untracked_rotation(result, *features);
+  chain_untracked_rotation(result, features);
   const std::vector<perception::WarningEvent> new_map_events = follow_maps(result);
   last_t_ = t;
   last_index_ = result.index;
@@ -88,27 +89,37 @@ tracking::FrameResult System::process(const cv::Mat& grey, double t) {
   return result;
 }
 
-void System::chain_untracked_rotation(const tracking::FrameResult& result, const map::FrameFeatures& features) {
+void System::chain_untracked_rotation(const tracking::FrameResult& result,
+                                      std::shared_ptr<const map::FrameFeatures> features) {
   // Untracked frames, while a new map may need joining: the rotation since the last tracked one,
-  // from thumbnail alignment (kept for the last 1000 frames: a new map's first keyframe is a
-  // recent frame).
+  // frame to frame (kept for the last 1000 frames: a new map's first keyframe is a recent frame).
   if (config_.tracker.new_map_after_lost_s > 0 && !result.T_c_w && (!recent_tracked_.empty() || junction_)) {
     SO3 R = R_since_tracked_.empty() ? SO3() : R_since_tracked_.back().second;
-    if (!previous_sbi_.empty() && previous_sbi_.size() == features.sbi.size()) {
-      const auto al = features.sbi.align_to(previous_sbi_, config_.tracker.rotation_iterations);
-      R = image::rotation_from_alignment(camera_, al, features.sbi.size(), features.pyramid.size(0).width) * R;
+    if (previous_features_ && previous_features_->sbi.size() == features->sbi.size()) {
+      const auto al = features->sbi.align_to(previous_features_->sbi, config_.tracker.rotation_iterations);
+      SO3 R_step = image::rotation_from_alignment(camera_, al, features->sbi.size(), features->pyramid.size(0).width);
+      if (config_.junction_corner_rotation) {
+        if (const auto cr = image::rotation_from_corners(camera_, previous_features_->pyramid, previous_features_->corners,
+                                                         features->pyramid, features->corners, R_step))
+          R_step = cr->R_cur_prev;
+      }
+      R = R_step * R;
     }
     R_since_tracked_.emplace_back(result.t, R);
     if (R_since_tracked_.size() > 1000) R_since_tracked_.pop_front();
   }
-  previous_sbi_ = features.sbi;
+  previous_features_ = std::move(features);
 }
 
 std::vector<perception::WarningEvent> System::follow_maps(tracking::FrameResult& result) {
   std::vector<perception::WarningEvent> events;
   if (result.new_map) {
     // The tracker gave its map up: remember how the old one ended, to join the new one to it.
-    if (!recent_tracked_.empty()) junction_ = std::pair{S_w0_w_, old_map_end(recent_tracked_)};
+    if (!recent_tracked_.empty()) {
+      OldMapEnd end = old_map_end(recent_tracked_);
+      for (const auto& p : map_->snapshot()->points) end.points_w.push_back(p.p_w);
+      junction_ = std::pair{S_w0_w_, std::move(end)};
+    }
     recent_tracked_.clear();
   }
   if (result.relocalised) junction_.reset();  // back in the old map: no new one

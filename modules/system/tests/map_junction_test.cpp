@@ -19,7 +19,7 @@ struct Scene {
 
 TEST(MapJunction, AfterATurnTheUnitComesFromTheSpeedsAndThePositionFromTheVelocity) {
   const Scene sc;
-  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3(sc.speed, 0, 0), std::nullopt};
+  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3(sc.speed, 0, 0), std::nullopt, {}};
   // The camera turned 50 degrees about its y axis while lost, flying on at the same velocity.
   const SO3 R_c0_clast = SO3::exp(Vec3(0, 50.0 * kPi / 180.0, 0));
   const SO3 R_w_c0 = end.T_w_c.so3() * R_c0_clast.inverse();
@@ -48,7 +48,7 @@ TEST(MapJunction, AfterBrakingIntoAHoverTheUnitComesFromTheDepths) {
   // Braking into a hover when the map was lost: the new map is built while hovering, its first
   // baseline is a slow drift (speed over depth 8x lower), so the speed ratio would be far off.
   const Scene sc;
-  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3(sc.speed, 0, 0), std::nullopt};
+  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3(sc.speed, 0, 0), std::nullopt, {}};
   NewMapStart start;
   start.T_c0_w = SE3();
   start.T_c1_w = SE3(SO3(), Vec3(0.1, 0, 0));  // 0.1 new units in 0.4 s: no relation to 0.5 m/s
@@ -60,7 +60,7 @@ TEST(MapJunction, AfterBrakingIntoAHoverTheUnitComesFromTheDepths) {
 
 TEST(MapJunction, AStillCameraGivesTheUnitFromTheDepthsAndKeepsTheRotationSeen) {
   const Scene sc;
-  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3::Zero(), std::nullopt};
+  OldMapEnd end{sc.T_w_c(sc.t_last), sc.t_last, sc.depth, Vec3::Zero(), std::nullopt, {}};
   // The camera turned 40 degrees about its y axis while lost, without moving.
   const SO3 R_c0_clast = SO3::exp(Vec3(0, 40.0 * kPi / 180.0, 0));
   const SE3 T_w_c0(end.T_w_c.so3() * R_c0_clast.inverse(), end.T_w_c.translation());
@@ -91,7 +91,7 @@ TEST(MapJunction, CoastingKeepsTheVelocityOrBrakesToAStop) {
 
 TEST(MapJunction, TheThumbnailRotationIsIgnoredWhenTheTranslationDominated) {
   // 2 m/s towards a wall 0.5 m away for a second: the thumbnails' motion is parallax.
-  OldMapEnd end{SE3(), 0.0, 0.5, Vec3(0, 0, 2.0), std::nullopt};
+  OldMapEnd end{SE3(), 0.0, 0.5, Vec3(0, 0, 2.0), std::nullopt, {}};
   NewMapStart start;
   start.t0 = 1.0;
   start.t1 = 1.5;
@@ -103,6 +103,32 @@ TEST(MapJunction, TheThumbnailRotationIsIgnoredWhenTheTranslationDominated) {
   // Slow enough, the same chain is used.
   end.velocity_w = Vec3(0, 0, 0.2);
   EXPECT_NEAR(join_new_map(end, start).so3().log().norm(), 0.8, 1e-9);
+}
+
+TEST(MapJunction, AfterATurnOnTheSpotTheUnitComesFromTheOldSceneInTheNewView) {
+  // The meeting room's turn to the desks: hovering, the camera looked down the room (3 m) and
+  // turned 90 degrees to face a desk 0.8 m away, which the old map saw from the side. Neither the
+  // speeds (a hover) nor the depths of the two views (3 m against 0.8 m) give the unit; the old
+  // map's points in the new view do.
+  const double unit = 0.25;
+  OldMapEnd end{SE3(), 10.0, 3.0, Vec3::Zero(), std::nullopt, {}};
+  for (int i = 0; i < 30; ++i) {
+    end.points_w.push_back(Vec3(0.1 * (i % 6) - 0.25, 0.1 * (i / 6) - 0.2, 3.0));  // down the room
+    end.points_w.push_back(Vec3(0.8, 0.1 * (i / 6) - 0.2, 0.1 * (i % 6) - 0.25));  // the desk, to the right
+  }
+  const SO3 R_c0_clast = SO3::exp(Vec3(0, -0.5 * kPi, 0));  // camera z -> old camera x
+  NewMapStart start;
+  start.T_c1_w = SE3(SO3(), Vec3(-0.1, 0, 0));
+  start.t0 = 11.0;
+  start.t1 = 11.5;
+  start.depth0 = 0.8 / unit;
+  start.R_c0_clast = R_c0_clast;
+  const Sim3 S = join_new_map(end, start);
+  EXPECT_NEAR(S.scale(), unit, 1e-9);
+  EXPECT_LT((S * Vec3(0, 0, 0.8 / unit) - Vec3(0.8, 0, 0)).norm(), 1e-9);
+  // Too few old points in the view: the depths of the two views (off by 3 / 0.8).
+  end.points_w.resize(20);
+  EXPECT_NEAR(join_new_map(end, start).scale(), 3.0 / (0.8 / unit), 1e-9);
 }
 
 }  // namespace

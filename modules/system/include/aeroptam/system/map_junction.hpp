@@ -11,18 +11,23 @@
 // - Position: the last tracked camera moved on at its last velocity, slowing down at its last
 //   deceleration until it stops (a drone brakes into a hover when it meets an obstacle), never
 //   extrapolating an acceleration.
-// - Rotation: the rotation chained from the thumbnails of the frames in between, which explain the
-//   image motion as a rotation: only when the camera's translation over the gap is small against
-//   the scene depth (below max_translation_depth_ratio), else none (flying up to a wall, the
-//   chained "rotation" is the translation's parallax: 46 degrees for a 4-degree turn).
-// - Unit: the ratio of the speeds before (the last tracked second) and after (the new map's first
-//   baseline over its time) keeps the drone's speed through the gap, which is right when it flies
-//   on (a turn into a deeper corridor); the ratio of the scene depths before and after keeps the
-//   view's depth, which is right when the drone stopped in front of what it saw. The two ratios
-//   differ by the change of speed over depth; the speeds are used while that change stays within
-//   max_relative_speed_change, the depths otherwise (braked into a hover: 57x).
+// - Rotation: the rotation chained frame to frame over the frames in between (matched corners,
+//   image/corner_rotation.hpp, from the thumbnails' guess), which explains the image motion as a
+//   rotation: only when the camera's translation over the gap is small against the scene depth
+//   (below max_translation_depth_ratio), else none (flying up to a wall, the chained "rotation" is
+//   the translation's parallax: 46 degrees for a 4-degree turn).
+// - Unit: where the old map has enough points in the new first keyframe's view (placed by the
+//   position and rotation above), the ratio of their median depth to the new map's: both maps
+//   measure the same scene (the meeting room's turn to the desks: the old map saw the desks from
+//   the side). Else the ratio of the speeds before (the last tracked second) and after (the new
+//   map's first baseline over its time) keeps the drone's speed through the gap, which is right
+//   when it flies on (a turn into a deeper corridor); the ratio of the scene depths before and
+//   after keeps the view's depth, which is right when the drone stopped in front of what it saw.
+//   The two ratios differ by the change of speed over depth; the speeds are used while that change
+//   stays within max_relative_speed_change, the depths otherwise (braked into a hover: 57x).
 #include <deque>
 #include <optional>
+#include <vector>
 
 #include "aeroptam/core/lie.hpp"
 
@@ -35,6 +40,7 @@ struct OldMapEnd {
   double depth = 0;                    ///< median scene depth there
   std::optional<Vec3> velocity_w;      ///< camera velocity at the end, units/s
   std::optional<Vec3> acceleration_w;  ///< camera acceleration at the end, units/s^2
+  std::vector<Vec3> points_w;          ///< the old map's points (its scene)
 };
 
 /// A tracked frame of the old map.
@@ -62,6 +68,12 @@ struct JunctionConfig {
   double max_translation_depth_ratio = 1.0;
   double max_relative_speed_change = 4.0;
   double max_baseline_s = 3.0;  ///< a slower first baseline says nothing about a speed
+  /// Unit from the old map's own scene where the new map starts: the median depth of the old
+  /// points within view_cone_deg of the new first keyframe's optical axis (placed by the position
+  /// and rotation estimates) against the new map's median depth, when at least view_min_points
+  /// old points are there (0 = off).
+  double view_cone_deg = 30.0;
+  int view_min_points = 20;
 };
 
 /// Displacement over dt of a camera moving at v with acceleration a: constant velocity, or, when

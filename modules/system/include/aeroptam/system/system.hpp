@@ -39,6 +39,9 @@ struct SystemConfig {
   /// does not depend on how fast this machine is against the frame rate, and the map grows as it
   /// would on a machine that keeps up. Off for live cameras, where frames cannot wait.
   bool pace_to_mapper = false;
+  /// The rotation over untracked frames (a new map's junction) from consecutive frames' matched
+  /// corners (image/corner_rotation.hpp), the thumbnail rotation its guess; off: the thumbnails'.
+  bool junction_corner_rotation = true;
   Status validate() const;
 };
 
@@ -104,13 +107,13 @@ class System {
   std::optional<std::pair<Sim3, OldMapEnd>> junction_;  // (S_w0_wold, end of the old map)
   Sim3 S_w0_w_;
   std::optional<Vec3> up_w0_;
-  // Camera rotation since the last tracked frame (R_c_clast), chained from consecutive
-  // thumbnails while untracked, per frame time: the new map's first keyframe's rotation.
+  // Camera rotation since the last tracked frame (R_c_clast), chained over consecutive frames
+  // while untracked, per frame time: the new map's first keyframe's rotation.
   std::deque<std::pair<double, SO3>> R_since_tracked_;
-  image::SmallBlurryImage previous_sbi_;
-  // The steps of process() that follow the maps: the thumbnail rotation of an untracked frame,
+  std::shared_ptr<const map::FrameFeatures> previous_features_;
+  // The steps of process() that follow the maps: the rotation of an untracked frame,
   // and the new-map request, its cancellation and the join (returns perception's new-map events).
-  void chain_untracked_rotation(const tracking::FrameResult& result, const map::FrameFeatures& features);
+  void chain_untracked_rotation(const tracking::FrameResult& result, std::shared_ptr<const map::FrameFeatures> features);
   std::vector<perception::WarningEvent> follow_maps(tracking::FrameResult& result);
   bool finished_ = false;
   double last_t_ = 0;
