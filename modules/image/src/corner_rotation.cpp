@@ -6,17 +6,16 @@
 
 #include "aeroptam/core/median.hpp"
 #include "aeroptam/image/patch.hpp"
-#include "aeroptam/image/sbi_rotation.hpp"
 #include "aeroptam/image/subpixel.hpp"
 
 namespace aeroptam::image {
 namespace {
 
-// The rotation maximising sum w_i cur_i . R prev_i (weighted Kabsch).
+// The rotation maximising sum w_i cur_i . R prev_i (weighted Kabsch): M's nearest rotation.
 SO3 fit_rotation(const std::vector<Vec3>& prev, const std::vector<Vec3>& cur, const std::vector<double>& w) {
   Mat3 M = Mat3::Zero();
   for (size_t i = 0; i < prev.size(); ++i) M += w[i] * cur[i] * prev[i].transpose();
-  return rotation_from_correlation(M);
+  return SO3::from_matrix(M);
 }
 
 }  // namespace
@@ -84,7 +83,7 @@ std::optional<CornerRotation> rotation_from_corners(const Camera& camera, const 
     }
     R = fit_rotation(b_prev, b_cur, w);
   }
-  CornerRotation out{R, n, 0};
+  CornerRotation out{R, 0};
   for (int i = 0; i < n; ++i)
     if ((b_cur[static_cast<size_t>(i)] - R * b_prev[static_cast<size_t>(i)]).norm() < 3.0 * sigma) ++out.inliers;
   if (out.inliers < config.min_inliers) return std::nullopt;

@@ -2,8 +2,6 @@
 
 #include <cmath>
 
-#include <Eigen/SVD>
-
 namespace aeroptam::image {
 
 SO3 rotation_from_se2(const Camera& camera, double angle, const Vec2& translation, const Vec2& thumb_centre,
@@ -20,14 +18,8 @@ SO3 rotation_from_se2(const Camera& camera, double angle, const Vec2& translatio
     const Vec2 uv_cur = thumb_scale * (x_cur + Vec2(0.5, 0.5)) - Vec2(0.5, 0.5);
     M += camera.unproject(uv_cur) * camera.unproject(uv_ref).transpose();
   }
-  return rotation_from_correlation(M);
-}
-
-SO3 rotation_from_correlation(const Mat3& M) {
-  Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 D = Mat3::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
-  return SO3::from_matrix(svd.matrixU() * D * svd.matrixV().transpose());
+  // Kabsch: the rotation maximising sum b_cur . R b_ref is M's nearest rotation.
+  return SO3::from_matrix(M);
 }
 
 SO3 rotation_from_alignment(const Camera& camera, const SbiAlignment& alignment, cv::Size thumb_size, int level0_width) {

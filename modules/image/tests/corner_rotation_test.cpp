@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include "aeroptam/image/sbi_rotation.hpp"
 #include "synthetic.hpp"
 
 namespace aeroptam::image {

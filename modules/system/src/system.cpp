@@ -98,12 +98,11 @@ void System::chain_untracked_rotation(const tracking::FrameResult& result,
     if (previous_features_ && previous_features_->sbi.size() == features->sbi.size()) {
       const auto al = features->sbi.align_to(previous_features_->sbi, config_.tracker.rotation_iterations);
       SO3 R_step = image::rotation_from_alignment(camera_, al, features->sbi.size(), features->pyramid.size(0).width);
-      if (config_.junction_corner_rotation) {
-        if (const auto cr = image::rotation_from_corners(camera_, previous_features_->pyramid, previous_features_->corners,
-                                                         features->pyramid, features->corners, R_step))
-          R_step = cr->R_cur_prev;
-      }
-      R = R_step * R;
+      const auto cr = config_.junction_corner_rotation
+                          ? image::rotation_from_corners(camera_, previous_features_->pyramid, previous_features_->corners,
+                                                         features->pyramid, features->corners, R_step)
+                          : std::nullopt;
+      R = (cr ? cr->R_cur_prev : R_step) * R;
     }
     R_since_tracked_.emplace_back(result.t, R);
     if (R_since_tracked_.size() > 1000) R_since_tracked_.pop_front();

@@ -32,7 +32,6 @@ struct CornerRotationConfig {
 
 struct CornerRotation {
   SO3 R_cur_prev;   ///< b_cur = R_cur_prev b_prev
-  int matches = 0;  ///< corners matched
   int inliers = 0;  ///< matches within 3 robust sigmas of the fit
 };
 

@@ -13,10 +13,6 @@
 
 namespace aeroptam::image {
 
-/// The rotation R maximising sum cur_i . R ref_i given M = sum cur_i ref_i^T (Kabsch, weights
-/// folded into M).
-SO3 rotation_from_correlation(const Mat3& M);
-
 /// The rotation R (p_cur = R p_ref) that best explains an SE(2) thumbnail warp between a reference
 /// image and the current one: W maps reference thumbnail points x to current thumbnail points
 /// R(angle)(x - c) + c + translation, with c the thumbnail centre; `thumb_scale` is the number of
