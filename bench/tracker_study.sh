@@ -16,7 +16,9 @@
 # (`tracker.dim_max_zmssd_per_energy: 0`: the gate in normal light only, session 8's default); no-new-map (`tracker.new_map_after_lost_s: 0`: wait for relocalisation forever,
 # as PTAM); drop-diverged (`tracker.drop_diverged: true`: matches whose sub-pixel refinement ran
 # away are left out of the pose unless the frame is not GOOD without them); rotation
-# (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction).
+# (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction);
+# depth-uncertainty (`mapper.point_depth_sigma_px: 0.3`: the pose update weighs each point's error
+# along its depth line by the point's depth uncertainty).
 # CONFIGS="..." runs a subset. Each with `tracker.seed` 1, 2, 3,
 # `aeroptam run --deterministic`, then
 # `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
@@ -65,6 +67,7 @@ for c in "${configs[@]}"; do
       [[ $c == no-new-map ]] && echo "  new_map_after_lost_s: 0"
       [[ $c == drop-diverged ]] && echo "  drop_diverged: true"
       [[ $c == rotation ]] && echo "  rotation_estimator: true"
+      [[ $c == depth-uncertainty ]] && printf "mapper:\n  point_depth_sigma_px: 0.3\n"
     } > "$out/${c}_s$seed.yaml"
   done
 done

@@ -187,6 +187,20 @@ TEST(SystemSim, TheNewMapAfterTheTurnToTheDesksJoinsTheOldOneInItsScene) {
   expect_tracked_accurately(r, seq, 0.9, 0.035);
 }
 
+// The same pass with the points' depth uncertainty in the pose update (mapper.point_depth_sigma_px,
+// off by default, README): the turn's points, triangulated from the lever arm's centimetres, no
+// longer pull the camera's position, and the map holds through the turn. Measured (tracker
+// seeds 1-6, the CLI): 666-667 of 667 frames in one map, 0.08-0.20 % of the path.
+TEST(SystemSim, WithTheDepthUncertaintyTheDeskPassKeepsOneMapThroughTheTurn) {
+  const auto seq = simulated("pass-desks", 667, {}, sim::LightMode::kNormal, "meeting-room");
+  auto cfg = deterministic_config();
+  cfg.mapper.point_depth_sigma_px = 0.3;
+  const auto r = run_system(seq, cfg);
+  ASSERT_EQ(r.frames, 667);
+  EXPECT_EQ(r.maps, 1);
+  expect_tracked_accurately(r, seq, 0.98, 0.005);
+}
+
 // The three tracker options that are off by default (README, issue 4): each must still track the
 // survey from initialisation to the end; dropping the matches whose sub-pixel refinement ran away
 // and the energy gate must make it more accurate than the default's 0.71 %.

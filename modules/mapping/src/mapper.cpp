@@ -35,6 +35,7 @@ Status MapperConfig::validate() const {
   if (!(min_depth_ratio > 0 && min_depth_ratio < 1 && max_depth_ratio > 1))
     return bad("min_depth_ratio", "expected 0 < min_depth_ratio < 1 < max_depth_ratio");
   if (!(ba_outlier_sigma > 0)) return bad("ba_outlier_sigma", "expected a positive number of sigmas");
+  if (!(point_depth_sigma_px >= 0)) return bad("point_depth_sigma_px", "expected a noise >= 0 pixels (0 = off)");
   return {};
 }
 
@@ -165,7 +166,7 @@ void Mapper::finish() {
   if (deterministic_) {
     if (map_.keyframes().size() >= 2) {
       do_bundle_adjustment(false);
-      map_.publish();
+      publish();
     }
     return;
   }
@@ -239,13 +240,13 @@ void Mapper::run(std::stop_token stop) {
       default:
         break;
     }
-    map_.publish();
+    publish();
   }
   // End of stream: one last global bundle adjustment to convergence.
   if (!stop.stop_requested() && map_.keyframes().size() >= 2) {
     abort_ba_ = false;
     do_bundle_adjustment(false);
-    map_.publish();
+    publish();
   }
 }
 
@@ -311,7 +312,7 @@ void Mapper::do_initialise(InitialMapProposal p) {
     return;
   }
   refind_from_ = static_cast<map::PointId>(map_.points().size());
-  map_.publish();
+  publish();
   std::lock_guard lock(inbox_mutex_);
   inbox_.init = InitState::kDone;
   inbox_.stats.keyframes = static_cast<int>(map_.keyframes().size());
@@ -341,7 +342,7 @@ void Mapper::do_add_keyframe(KeyFrameProposal p) {
     do_refind_new_points();
     if (keyframes_since_global_ >= config_.global_ba_every) do_bundle_adjustment(false);
   }
-  map_.publish();
+  publish();
   std::lock_guard lock(inbox_mutex_);
   inbox_.stats.keyframes = static_cast<int>(map_.keyframes().size());
   inbox_.stats.points = static_cast<int>(map_.good_point_count());
@@ -620,6 +621,36 @@ bool Mapper::do_bundle_adjustment(bool local) {
     }
   }
   return !report.aborted;
+}
+
+void set_depth_axes(std::vector<map::MapPoint>& points, const std::vector<map::KeyFrame>& keyframes, double noise_rad) {
+  std::vector<Vec3> centre(keyframes.size());
+  for (size_t k = 0; k < keyframes.size(); ++k) centre[k] = keyframes[k].T_c_w.inverse().translation();
+  // Per point: the widest angle between its source ray and another measurement's ray (its cosine).
+  std::vector<double> min_cos(points.size(), 1.0);
+  for (size_t k = 0; k < keyframes.size(); ++k) {
+    for (const auto& m : keyframes[k].measurements) {
+      const auto i = static_cast<size_t>(m.point);
+      const auto& p = points[i];
+      if (p.bad || m.outlier || p.source_kf == keyframes[k].id) continue;
+      const Vec3 r_s = (p.p_w - centre[static_cast<size_t>(p.source_kf)]).normalized();
+      const Vec3 r_k = (p.p_w - centre[k]).normalized();
+      min_cos[i] = std::min(min_cos[i], r_s.dot(r_k));
+    }
+  }
+  for (size_t i = 0; i < points.size(); ++i) {
+    auto& p = points[i];
+    if (p.bad) continue;
+    const Vec3 ray = p.p_w - centre[static_cast<size_t>(p.source_kf)];
+    const double sine = std::max(1e-3, std::sqrt(std::max(0.0, 1.0 - min_cos[i] * min_cos[i])));
+    p.depth_axis_w = ray * (noise_rad * image::level_scale(p.source_level) / sine);
+  }
+}
+
+void Mapper::publish() {
+  if (config_.point_depth_sigma_px > 0)
+    set_depth_axes(map_.points(), map_.keyframes(), config_.point_depth_sigma_px / map_.camera().fx());
+  map_.publish();
 }
 
 void Mapper::remove_bad_points() {

@@ -179,6 +179,7 @@ void visit_fields(V& v, mapping::MapperConfig& c) {
   v("candidate_thinning_px", c.candidate_thinning_px);
   v("epipolar_max_zmssd", c.epipolar_max_zmssd);
   v("min_parallax_deg", c.min_parallax_deg);
+  v("point_depth_sigma_px", c.point_depth_sigma_px);
   v("refind_radius_px", c.refind_radius_px);
   v("ba_outlier_sigma", c.ba_outlier_sigma);
   v("max_outliers", c.max_outliers);

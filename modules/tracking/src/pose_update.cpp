@@ -11,6 +11,17 @@
 namespace aeroptam::tracking {
 namespace {
 
+// The inverse square root of a measurement's covariance in units of its sigma_px, I + v v^T with
+// v = J a / sigma_px its depth line (J the projection's Jacobian, a the depth axis in the camera
+// frame): 1 across v, 1 / sqrt(1 + |v|^2) along it.
+Mat2 whitening(const PoseMeasurement& m, const Mat23& J_proj, const SO3& R_c_w) {
+  if (m.depth_axis_w.isZero()) return Mat2::Identity();
+  const Vec2 v = J_proj * (R_c_w * m.depth_axis_w) / m.sigma_px;
+  const double n2 = v.squaredNorm();
+  if (!(n2 > 0)) return Mat2::Identity();
+  return Mat2::Identity() - (1.0 - 1.0 / std::sqrt(1.0 + n2)) / n2 * v * v.transpose();
+}
+
 double tukey_sigma2(std::vector<double>& sq_errors) {
   // PTAM's Tukey::FindSigmaSquared: robust scale from the median of squared errors with a small-
   // sample correction.
@@ -59,6 +70,11 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
       err[i] = (ms[i].uv - *uv) * inv_sigma;
       const double follows = T_c_w_previous ? 1.0 + ms[i].row_time : 1.0;  // the motion follows the pose
       jac[i] = (inv_sigma * follows) * J_proj * SE3::point_jacobian_left(p_c);
+      if (!ms[i].depth_axis_w.isZero()) {
+        const Mat2 W = whitening(ms[i], J_proj, out.T_c_w.so3());
+        err[i] = W * err[i];
+        jac[i] = W * jac[i];
+      }
       sq.push_back(err[i].squaredNorm());
     }
     if (sq.size() < 4) break;
@@ -89,10 +105,13 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
   out.inliers = 0;
   const Vec6 d_final = motion_at(out.T_c_w);
   for (size_t i = 0; i < ms.size(); ++i) {
-    const auto uv = camera.project(seen_at(out.T_c_w * ms[i].p_w, d_final, ms[i].row_time));
+    Mat23 J_proj;
+    const auto uv = camera.project(seen_at(out.T_c_w * ms[i].p_w, d_final, ms[i].row_time), &J_proj);
     if (!uv) continue;
     const Vec2 e_px = ms[i].uv - *uv;
-    const double e2 = e_px.squaredNorm() / (ms[i].sigma_px * ms[i].sigma_px);
+    const double e2 = ms[i].depth_axis_w.isZero()
+                          ? e_px.squaredNorm() / (ms[i].sigma_px * ms[i].sigma_px)
+                          : (whitening(ms[i], J_proj, out.T_c_w.so3()) * e_px / ms[i].sigma_px).squaredNorm();
     out.errors[i] = std::sqrt(e2);
     if (e2 >= c2 || e2 >= config.inlier_max_error * config.inlier_max_error) continue;
     const double t = 1.0 - e2 / c2;

@@ -191,8 +191,13 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   // Rolling shutter: against the previous tracked pose (none after a recovery: it is a guess).
   const RowTimes rows = after_recovery || !pose_t_ ? RowTimes{} : row_times(f.t, *pose_t_);
   const SE3* T_previous = rows.rolling() ? &T_c_w_ : nullptr;
-  auto measurement = [&](const Vec3& p_w, const map::FoundPoint& hit) {
-    return PoseMeasurement{p_w, hit.uv, static_cast<double>(image::level_scale(hit.level)), rows.of(hit.uv)};
+  // The points' depth uncertainty (MapPoint::depth_axis_w, zero unless the mapper sets it) in the
+  // pose update, not on low-contrast frames: there it cost the dim pillars pass 654 -> 500 frames
+  // (6.6 -> 18.7 %; the seven dim flights' ATE sum 61 -> 64 %, tracker seed 1).
+  const bool depth_axes = !low_contrast(f);
+  auto measurement = [&](const map::MapPoint& p, const map::FoundPoint& hit) {
+    return PoseMeasurement{p.p_w, hit.uv, static_cast<double>(image::level_scale(hit.level)), rows.of(hit.uv),
+                           depth_axes ? p.depth_axis_w : Vec3::Zero()};
   };
   struct Cand {
     size_t point;
@@ -240,7 +245,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
         if (!src) continue;
         const auto hit = map::find_point(c.pred, p, *src, f, radius, find);
         if (!hit || (config_.drop_diverged && hit->subpix == image::SubPixStatus::kDiverged)) continue;
-        ms.push_back(measurement(p.p_w, *hit));
+        ms.push_back(measurement(p, *hit));
         shifts.push_back((hit->uv - c.pred.uv).norm());
       }
       // The coarse pose (few points, coarse levels) is less precise than a good prediction: when
@@ -288,7 +293,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       ++a.attempted[static_cast<size_t>(c.pred.search_level)];
       const auto hit = map::find_point(c.pred, p, *src, f, radius, find);
       if (!hit) continue;
-      hits.push_back({measurement(p.p_w, *hit),
+      hits.push_back({measurement(p, *hit),
                       {p.id, hit->uv, hit->level, false},
                       hit->subpix == image::SubPixStatus::kDiverged});
     }

@@ -129,3 +129,75 @@ TEST(PoseUpdate, RollingShutterFormRecoversThePoseOfAMovingCamera) {
 }
 }  // namespace
 }  // namespace aeroptam::tracking
+
+namespace aeroptam::tracking {
+namespace {
+// A turn on the spot, as the mapper sees it: 60 points triangulated from a source camera, 25 of
+// them from a short baseline with their depths 30 % off along the source camera's rays. The
+// current camera is 0.3 m to the side of the source, so the wrong depths move their projections
+// by up to ~20 px along the lines their depths project to (each point in the frame measured where
+// the true point is). With their depth uncertainty (depth_axis_w) the pose update leaves those
+// lines to the precise points.
+struct TurnScene {
+  SE3 T_true;                          // current camera
+  std::vector<PoseMeasurement> ms;     // with wrong depths, no axes
+  std::vector<Vec3> axes;              // depth axis per measurement (zero for the precise ones)
+};
+
+TurnScene make_turn_scene(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Camera cam = test_camera();
+  TurnScene s;
+  const SE3 T_src_w;  // the source keyframe's camera is the world frame
+  s.T_true = SE3(SO3::exp(Vec3(0.0, 0.15, 0.0)), Vec3(-0.3, 0.0, 0.0));
+  while (s.ms.size() < 60) {
+    const Vec3 p_w(1.5 * u(rng), 1.0 * u(rng), 3.0 + u(rng));
+    const auto uv = cam.project(s.T_true * p_w);
+    if (!uv || !cam.in_image(*uv) || !cam.project(T_src_w * p_w)) continue;
+    const bool uncertain = s.ms.size() % 12 < 5;  // 25 of 60
+    PoseMeasurement m;
+    m.uv = *uv;
+    m.p_w = uncertain ? Vec3(p_w * (s.ms.size() % 2 == 0 ? 1.3 : 0.75)) : p_w;  // along the source ray
+    s.ms.push_back(m);
+    s.axes.push_back(uncertain ? Vec3(p_w.normalized() * (0.3 * p_w.norm())) : Vec3::Zero());
+  }
+  return s;
+}
+
+TEST(PoseUpdate, ADepthAxisKeepsPointsWithWrongDepthsFromPullingThePosition) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    TurnScene s = make_turn_scene(seed);
+    const SE3 init = SE3::exp((Vec6() << 0.02, -0.01, 0.02, 0.01, -0.01, 0.005).finished()) * s.T_true;
+    PoseUpdateConfig cfg;
+    cfg.inlier_max_error = 1e9;  // keep every measurement in the final count
+    const auto without = update_pose(test_camera(), init, s.ms, cfg);
+    for (size_t i = 0; i < s.ms.size(); ++i) s.ms[i].depth_axis_w = s.axes[i];
+    const auto with = update_pose(test_camera(), init, s.ms, cfg);
+    const double err_without = (without.T_c_w.inverse().translation() - s.T_true.inverse().translation()).norm();
+    const double err_with = (with.T_c_w.inverse().translation() - s.T_true.inverse().translation()).norm();
+    // Measured: 13-17 cm without the axes, 2-3 mm with them.
+    EXPECT_GT(err_without, 0.05) << "seed " << seed;
+    EXPECT_LT(err_with, 0.01) << "seed " << seed;
+    EXPECT_LT(rot_err_deg(with.T_c_w, s.T_true), 0.1) << "seed " << seed;
+    // Whitened errors: the uncertain points' errors along their depth lines count for little, so
+    // they are not outliers of the pose with the axes.
+    int uncertain_inliers = 0;
+    for (size_t i = 0; i < s.ms.size(); ++i)
+      if (!s.axes[i].isZero() && with.weights[i] > 0) ++uncertain_inliers;
+    EXPECT_GE(uncertain_inliers, 20) << "seed " << seed;
+  }
+}
+
+TEST(PoseUpdate, AZeroDepthAxisChangesNothing) {
+  const auto s = make_scene(150, 0.5, 0.1, 7);
+  auto with_axes = s.ms;
+  for (auto& m : with_axes) m.depth_axis_w = Vec3::Zero();
+  const SE3 init = SE3::exp((Vec6() << 0.02, 0.01, -0.02, 0.01, 0.01, -0.01).finished()) * s.T_true;
+  const auto a = update_pose(test_camera(), init, s.ms, {});
+  const auto b = update_pose(test_camera(), init, with_axes, {});
+  EXPECT_EQ((a.T_c_w.matrix() - b.T_c_w.matrix()).norm(), 0.0);
+  EXPECT_EQ(a.inliers, b.inliers);
+}
+}  // namespace
+}  // namespace aeroptam::tracking

@@ -57,6 +57,10 @@ struct MapPoint {
   /// axis into another view gives the patch's affine warp.
   Vec3 axis_u_w = Vec3::Zero();
   Vec3 axis_v_w = Vec3::Zero();
+  /// Uncertainty along the source keyframe's ray (unit ray direction times the standard deviation
+  /// of the position along it, map units): from the widest angle between the rays of the point's
+  /// measurements (mapping::MapperConfig::point_depth_sigma_px; zero when off).
+  Vec3 depth_axis_w = Vec3::Zero();
   int n_inliers = 0;   ///< measurements BA accepted
   int n_outliers = 0;  ///< measurements BA rejected
   bool bad = false;    ///< removed from tracking and snapshots, kept so ids stay indices

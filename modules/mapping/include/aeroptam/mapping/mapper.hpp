@@ -59,6 +59,14 @@ struct MapperConfig {
   int epipolar_max_zmssd = 500 * 64;
   /// New points need at least this angle between the two rays (degrees).
   double min_parallax_deg = 0.5;
+  /// Direction noise of a measurement, level pixels, for each point's depth uncertainty, which
+  /// the tracker's pose update then uses (set_depth_axes, PoseMeasurement::depth_axis_w; 0 = off:
+  /// every point precise, as PTAM). Off by default: measured with 0.3 (README, tracker study
+  /// "depth-uncertainty"), the desk pass tracks through its turn on the spot in one map on every
+  /// seed (666-667 of 667 frames, 0.08-0.20 % against 0.07-2.52 %), but the forward flights lose
+  /// what only the points' depths tell (the radial flow): the corridor corner 637-706 frames
+  /// (0.22-2.09 % against 0.14-0.19 %) and the hallway clip 0.56 m against 0.16 m.
+  double point_depth_sigma_px = 0.0;
   /// Data-association refinement search radius, level-0 pixels (PTAM: 4).
   double refind_radius_px = 4.0;
   /// A measurement whose BA residual exceeds this many sigma is an outlier (BA uses Tukey's loss
@@ -69,6 +77,15 @@ struct MapperConfig {
   int max_outliers = 20;
   Status validate() const;
 };
+
+/// Each good point's uncertainty along its source keyframe's ray (MapPoint::depth_axis_w), from
+/// the keyframes' measurements of it: the widest angle a between the source ray and another
+/// measurement's ray makes the standard deviation  distance x noise / sin(a), noise being
+/// noise_rad (the direction noise of a level-0 measurement, radians) times the source level's
+/// scale; sin(a) is at least 1e-3 (a point only its source measures). A point triangulated
+/// during a turn on the spot (the lever arm's few centimetres against metres of depth) gets a
+/// long axis, a point seen from across the room a short one. Outlier measurements do not count.
+void set_depth_axes(std::vector<map::MapPoint>& points, const std::vector<map::KeyFrame>& keyframes, double noise_rad);
 
 /// The mapper's priorities as one policy (PTAM's MapMaker::run loop): what to do next.
 enum class MapperTask { kIdle, kInitialise, kAddKeyFrame, kLocalBA, kRefindNewPoints, kGlobalBA, kRetryOutliers };
@@ -136,6 +153,8 @@ class Mapper final : public map::MapperInbox {
   int refind_in_keyframe(map::KeyFrameId kf, double radius_px, map::PointId first_point);
   map::KeyFrameId nearest_keyframe(map::KeyFrameId kf) const;
   void remove_bad_points();
+  /// Every point's depth uncertainty from its measurements (point_depth_sigma_px), then publish.
+  void publish();
   void set_failure(const std::string& why);
 
   map::Map& map_;

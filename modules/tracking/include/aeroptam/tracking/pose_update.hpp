@@ -9,6 +9,9 @@
 // with Tukey weights w_i = (1 - (|e_i|/c)^2)^2 for |e_i| < c, c = 4.6851 sigma_hat, and
 //   sigma_hat^2 = (1.4826 (1 + 5/(2n - 6)))^2 median(|e_i|^2)      (PTAM's Tukey::FindSigmaSquared)
 // re-estimated each iteration until `fix_sigma_after`, then held at max(sigma_hat^2, min_sigma2).
+// A measurement with a depth axis (below) is whitened by its covariance instead of divided by
+// sigma_i: its residual and Jacobian rows are multiplied by the covariance's inverse square root,
+// so an uncertain point's error along its depth line counts for less.
 #include <vector>
 
 #include "aeroptam/core/camera.hpp"
@@ -23,6 +26,12 @@ struct PoseMeasurement {
   /// Rolling shutter: when this measurement's row was exposed, relative to the pose's time, in
   /// units of the interval to the previous pose given to update_pose (0: at the pose's time).
   double row_time = 0.0;
+  /// The point's position uncertainty along its source keyframe's ray: that ray's direction times
+  /// the standard deviation along it (map units, world frame; zero = a precise point). A point
+  /// triangulated from a short baseline is uncertain in depth; seen from elsewhere that becomes
+  /// an error along the line its depth projects to, so the measurement's covariance is
+  /// sigma_px^2 I + (J a)(J a)^T, a = this axis, J the projection's Jacobian at the point.
+  Vec3 depth_axis_w = Vec3::Zero();
 };
 
 struct PoseUpdateConfig {
