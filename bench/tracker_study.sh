@@ -17,8 +17,8 @@
 # as PTAM); drop-diverged (`tracker.drop_diverged: true`: matches whose sub-pixel refinement ran
 # away are left out of the pose unless the frame is not GOOD without them); rotation
 # (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction);
-# depth-uncertainty (`mapper.point_depth_sigma_px: 0.3`: the pose update weighs each point's error
-# along its depth line by the point's depth uncertainty).
+# no-depth-uncertainty (`mapper.point_depth_sigma_px: 0`: every map point exact in the pose update and
+# PTAM's parallax minimum for every keyframe's new points, session 13's default).
 # CONFIGS="..." runs a subset. Each with `tracker.seed` 1, 2, 3,
 # `aeroptam run --deterministic`, then
 # `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
@@ -67,7 +67,7 @@ for c in "${configs[@]}"; do
       [[ $c == no-new-map ]] && echo "  new_map_after_lost_s: 0"
       [[ $c == drop-diverged ]] && echo "  drop_diverged: true"
       [[ $c == rotation ]] && echo "  rotation_estimator: true"
-      [[ $c == depth-uncertainty ]] && printf "mapper:\n  point_depth_sigma_px: 0.3\n"
+      [[ $c == no-depth-uncertainty ]] && printf "mapper:\n  point_depth_sigma_px: 0\n"
     } > "$out/${c}_s$seed.yaml"
   done
 done

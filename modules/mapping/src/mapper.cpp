@@ -36,6 +36,8 @@ Status MapperConfig::validate() const {
     return bad("min_depth_ratio", "expected 0 < min_depth_ratio < 1 < max_depth_ratio");
   if (!(ba_outlier_sigma > 0)) return bad("ba_outlier_sigma", "expected a positive number of sigmas");
   if (!(point_depth_sigma_px >= 0)) return bad("point_depth_sigma_px", "expected a noise >= 0 pixels (0 = off)");
+  if (!(min_parallax_deg >= 0) || !(uncertain_min_parallax_deg >= 0))
+    return bad(min_parallax_deg >= 0 ? "uncertain_min_parallax_deg" : "min_parallax_deg", "expected an angle >= 0 degrees");
   return {};
 }
 
@@ -301,7 +303,7 @@ void Mapper::do_initialise(InitialMapProposal p) {
   do_bundle_adjustment(false);
   for (auto& kf : map_.keyframes()) map_.update_depth_stats(kf);
   // More points on every level, from the second keyframe's candidates searched in the first.
-  for (int level = 0; level < map::kLevels; ++level) add_points_epipolar(id1, id0, level);
+  for (int level = 0; level < map::kLevels; ++level) add_points_epipolar(id1, id0, level, config_.min_parallax_deg);
   do_bundle_adjustment(false);
   remove_bad_points();
   for (auto& kf : map_.keyframes()) map_.update_depth_stats(kf);
@@ -329,7 +331,9 @@ void Mapper::do_add_keyframe(KeyFrameProposal p) {
   map_.update_depth_stats(map_.keyframe(id));
   const map::KeyFrameId near = nearest_keyframe(id);
   if (near >= 0) {
-    for (int level = 0; level < map::kLevels; ++level) add_points_epipolar(id, near, level);
+    const double min_parallax = config_.point_depth_sigma_px > 0 && p.normal_contrast ? config_.uncertain_min_parallax_deg
+                                                                                      : config_.min_parallax_deg;
+    for (int level = 0; level < map::kLevels; ++level) add_points_epipolar(id, near, level, min_parallax);
   }
   work_.local_ba_due = true;
   work_.refind_due = true;
@@ -364,7 +368,7 @@ map::KeyFrameId Mapper::nearest_keyframe(map::KeyFrameId id) const {
   return best;
 }
 
-int Mapper::add_points_epipolar(map::KeyFrameId src_id, map::KeyFrameId tgt_id, int level) {
+int Mapper::add_points_epipolar(map::KeyFrameId src_id, map::KeyFrameId tgt_id, int level, double min_parallax_deg) {
   const Camera& cam = map_.camera();
   map::KeyFrame& src = map_.keyframe(src_id);
   const map::KeyFrame& tgt = map_.keyframe(tgt_id);
@@ -454,7 +458,7 @@ int Mapper::add_points_epipolar(map::KeyFrameId src_id, map::KeyFrameId tgt_id, 
     const Vec3 c_s = T_w_s.translation();
     const Vec3 c_t = tgt.T_c_w.inverse().translation();
     const double cos_par = (*p_w - c_s).normalized().dot((*p_w - c_t).normalized());
-    if (cos_par > std::cos(config_.min_parallax_deg * kDegToRad)) continue;
+    if (cos_par > std::cos(min_parallax_deg * kDegToRad)) continue;
     const auto r0 = cam.project(p_s);
     const auto r1 = cam.project(p_t);
     if (!r0 || !r1 || (*r0 - uv0).norm() > 2.0 * scale || (*r1 - uv1).norm() > 2.0 * scale) continue;

@@ -77,11 +77,17 @@ TEST(DepthAxes, CoarseSourcesOutliersAndLonePointsAreLessCertain) {
 TEST(DepthAxes, TheNoiseSettingIsChecked) {
   MapperConfig c;
   EXPECT_TRUE(c.validate());
-  EXPECT_EQ(c.point_depth_sigma_px, 0.0);  // off by default (README: the measured trade-off)
+  c.point_depth_sigma_px = 0.0;  // off
+  EXPECT_TRUE(c.validate());
   c.point_depth_sigma_px = -0.3;
   const auto s = c.validate();
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find("point_depth_sigma_px"), std::string::npos);
+  c.point_depth_sigma_px = 0.3;
+  c.uncertain_min_parallax_deg = -1;
+  const auto p = c.validate();
+  ASSERT_FALSE(p);
+  EXPECT_NE(p.error().message.find("uncertain_min_parallax_deg"), std::string::npos);
 }
 
 }  // namespace

@@ -180,6 +180,7 @@ void visit_fields(V& v, mapping::MapperConfig& c) {
   v("epipolar_max_zmssd", c.epipolar_max_zmssd);
   v("min_parallax_deg", c.min_parallax_deg);
   v("point_depth_sigma_px", c.point_depth_sigma_px);
+  v("uncertain_min_parallax_deg", c.uncertain_min_parallax_deg);
   v("refind_radius_px", c.refind_radius_px);
   v("ba_outlier_sigma", c.ba_outlier_sigma);
   v("max_outliers", c.max_outliers);

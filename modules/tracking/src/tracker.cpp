@@ -583,6 +583,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     kp.features = frame;
     kp.T_c_w = a.T_c_w;
     kp.measurements = std::move(a.measurements);
+    kp.normal_contrast = !low_contrast(*frame);
     if (inbox_.submit_keyframe(std::move(kp))) {
       r.keyframe_proposed = true;
       last_keyframe_frame_ = frame_index_;

@@ -25,6 +25,9 @@ struct KeyFrameProposal {
   std::shared_ptr<const FrameFeatures> features;  ///< must include candidates
   SE3 T_c_w;
   std::vector<Measurement> measurements;
+  /// Of normal contrast: the tracker weighs the points' depth uncertainty in such frames, so the
+  /// mapper may give the keyframe points of lower parallax (MapperConfig::uncertain_min_parallax_deg).
+  bool normal_contrast = true;
 };
 
 /// State of initialisation as the tracker sees it.

@@ -61,12 +61,15 @@ struct MapperConfig {
   double min_parallax_deg = 0.5;
   /// Direction noise of a measurement, level pixels, for each point's depth uncertainty, which
   /// the tracker's pose update then uses (set_depth_axes, PoseMeasurement::depth_axis_w; 0 = off:
-  /// every point precise, as PTAM). Off by default: measured with 0.3 (README, tracker study
-  /// "depth-uncertainty"), the desk pass tracks through its turn on the spot in one map on every
-  /// seed (666-667 of 667 frames, 0.08-0.20 % against 0.07-2.52 %), but the forward flights lose
-  /// what only the points' depths tell (the radial flow): the corridor corner 637-706 frames
-  /// (0.22-2.09 % against 0.14-0.19 %) and the hallway clip 0.56 m against 0.16 m.
-  double point_depth_sigma_px = 0.0;
+  /// every point exact, as PTAM). Measured (README, session 14; tracker seeds 1-6): the desk pass
+  /// holds one map through its turn on the spot on five seeds (0.10-0.36 %; before 0.07-2.52 %),
+  /// the pillars pass 0.20-0.79 % (0.45-1.04 %); the hallway clip 0.21-0.27 m (0.15-0.17 m).
+  double point_depth_sigma_px = 0.3;
+  /// With the depth uncertainty on, a keyframe of normal contrast (where the tracker weighs it)
+  /// takes new points down to this parallax (degrees): their depths are uncertain and known to be.
+  /// A turn on the spot's keyframes then map the new view from the lever arm's baseline
+  /// (the corridor corner's side corridor; README, session 14).
+  double uncertain_min_parallax_deg = 0.1;
   /// Data-association refinement search radius, level-0 pixels (PTAM: 4).
   double refind_radius_px = 4.0;
   /// A measurement whose BA residual exceeds this many sigma is an outlier (BA uses Tukey's loss
@@ -149,7 +152,7 @@ class Mapper final : public map::MapperInbox {
   void do_add_keyframe(KeyFrameProposal p);
   bool do_bundle_adjustment(bool local);
   void do_refind_new_points();
-  int add_points_epipolar(map::KeyFrameId src, map::KeyFrameId tgt, int level);
+  int add_points_epipolar(map::KeyFrameId src, map::KeyFrameId tgt, int level, double min_parallax_deg);
   int refind_in_keyframe(map::KeyFrameId kf, double radius_px, map::PointId first_point);
   map::KeyFrameId nearest_keyframe(map::KeyFrameId kf) const;
   void remove_bad_points();
