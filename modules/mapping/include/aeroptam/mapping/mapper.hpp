@@ -69,7 +69,7 @@ struct MapperConfig {
   /// takes new points down to this parallax (degrees): their depths are uncertain and known to be.
   /// A turn on the spot's keyframes then map the new view from the lever arm's baseline
   /// (the corridor corner's side corridor; README, session 14).
-  double uncertain_min_parallax_deg = 0.1;
+  double uncertain_min_parallax_deg = 0.2;
   /// Data-association refinement search radius, level-0 pixels (PTAM: 4).
   double refind_radius_px = 4.0;
   /// A measurement whose BA residual exceeds this many sigma is an outlier (BA uses Tukey's loss
