@@ -169,8 +169,8 @@ TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
 // on the spot into the side corridor and on along it. The turn gives no baseline; the keyframes
 // taken as the view turns (tracker.keyframe_turn_deg) carry the map into the side corridor, with
 // points of low parallax (mapper.uncertain_min_parallax_deg) whose depth uncertainty the pose
-// update weighs. Measured (the CLI, seeds 1-6): 696-705 of 706 frames, one map, 0.16-0.23 % on
-// four seeds, 0.64 and 1.62 % on the others; session 13 (neither): 706 frames, 0.14-0.19 %; without
+// update weighs. Measured (the CLI, seeds 1-6): 704-705 of 706 frames, one map, 0.18-0.21 %;
+// session 13 (neither): 706 frames, 0.14-0.19 %; without
 // the turn keyframes 683 frames, 2.0 % (lost in the turn, then DODGY on ~20 points along the side
 // corridor with no keyframe).
 TEST(SystemSim, KeyframesTakenWhileTurningCarryTheMapRoundTheHallwayCorner) {
@@ -219,8 +219,8 @@ TEST(SystemSim, TheNewMapAfterTheTurnToTheDesksJoinsTheOldOneInItsScene) {
 // The same pass by default: the points' depth uncertainty in the pose update
 // (mapper.point_depth_sigma_px): the turn's points, triangulated from the lever arm's centimetres,
 // no longer pull the camera's position, and the map holds through the turn. Measured (the CLI,
-// tracker seeds 1-6): 667 of 667 frames in one map at 0.10-0.36 % on five seeds; seed 1 is lost
-// in the turn (634 frames, 2 maps, 2.22 %).
+// tracker seeds 1-6): 667 of 667 frames in one map at 0.10-0.45 % on five seeds; seed 6 is lost
+// in the turn (633 frames, 2 maps, 0.81 %).
 TEST(SystemSim, WithTheDepthUncertaintyTheDeskPassKeepsOneMapThroughTheTurn) {
   expect_two_of_three_seeds_on_one_map("meeting-room", "pass-desks", 667);
 }
