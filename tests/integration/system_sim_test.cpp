@@ -120,21 +120,31 @@ void expect_tracked_accurately(const RunResult& r, const std::filesystem::path& 
   EXPECT_LT(err->ate.rmse, max_ate * err->gt_path_length) << "ATE " << err->ate.rmse << " m over " << err->gt_path_length << " m";
 }
 
-// A whole normal-light flight of `frames` frames: one map from initialisation to the end, within
-// the targets (>= 98 % tracked, ATE <= 0.5 % of the path).
+// The target on a whole normal-light flight of `frames` frames, as the tracker study
+// counts it: one map, initialised within 2 s, >= 98 % of the frames after that with a pose, ATE
+// <= 0.5 % of the path. Empty when met, else what missed.
+std::string whole_flight_miss(const RunResult& r, const std::filesystem::path& seq, int frames) {
+  std::ostringstream why;
+  auto err = eval::evaluate(r.poses, ground_truth(seq), {});
+  const double ate = err.ok() ? err->ate.rmse / err->gt_path_length : 1.0;
+  if (r.frames != frames) why << r.frames << " of " << frames << " frames read; ";
+  if (r.maps != 1) why << r.maps << " maps; ";
+  if (r.first_tracked < 0 || r.first_tracked >= 60) why << "first pose at frame " << r.first_tracked << "; ";
+  if (static_cast<double>(r.poses.size()) < 0.98 * (r.frames - r.first_tracked))
+    why << r.poses.size() << " of " << r.frames << " frames with a pose; ";
+  if (!(ate < 0.005)) why << "ATE " << 100 * ate << " % of the path; ";
+  return why.str();
+}
+
+// A whole normal-light flight within the target on one tracker seed.
 void expect_whole_flight_on_one_map(const std::string& scene, const std::string& flight, int frames, std::uint32_t seed = 1) {
   const auto seq = simulated(flight, frames, {}, sim::LightMode::kNormal, scene);
   auto cfg = deterministic_config();
   cfg.tracker.seed = seed;
-  const auto r = run_system(seq, cfg);
-  ASSERT_EQ(r.frames, frames);
-  EXPECT_EQ(r.maps, 1);
-  expect_tracked_accurately(r, seq, 0.98, 0.005);
+  EXPECT_EQ(whole_flight_miss(run_system(seq, cfg), seq, frames), "");
 }
 
-// A whole normal-light flight on tracker seeds 1-3, counted as the tracker study counts it (README):
-// one map, initialised within 2 s, >= 98 % of the frames after that with a pose, ATE <= 0.5 % of
-// the path, on at least two of the three seeds (single runs of the long flights are chaotic: a
+// ... and on at least two of tracker seeds 1-3 (single runs of the long flights are chaotic: a
 // rounding difference moves a keyframe by a frame).
 void expect_two_of_three_seeds_on_one_map(const std::string& scene, const std::string& flight, int frames,
                                           const system::SystemConfig& base = deterministic_config()) {
@@ -144,14 +154,9 @@ void expect_two_of_three_seeds_on_one_map(const std::string& scene, const std::s
   for (std::uint32_t seed = 1; seed <= 3; ++seed) {
     auto cfg = base;
     cfg.tracker.seed = seed;
-    const auto r = run_system(seq, cfg);
-    auto err = eval::evaluate(r.poses, ground_truth(seq), {});
-    const double ate = err.ok() ? err->ate.rmse / err->gt_path_length : 1.0;
-    const bool ok = r.frames == frames && r.maps == 1 && r.first_tracked >= 0 && r.first_tracked < 60 &&
-                    static_cast<double>(r.poses.size()) >= 0.98 * (r.frames - r.first_tracked) && ate <= 0.005;
-    met += ok ? 1 : 0;
-    log << "seed " << seed << ": " << r.poses.size() << " of " << r.frames << " frames with a pose, " << r.maps
-        << " map(s), ATE " << 100 * ate << " %\n";
+    const std::string miss = whole_flight_miss(run_system(seq, cfg), seq, frames);
+    met += miss.empty() ? 1 : 0;
+    log << "seed " << seed << ": " << (miss.empty() ? "met" : miss) << "\n";
   }
   EXPECT_GE(met, 2) << log.str();
 }

@@ -13,9 +13,8 @@ namespace {
 
 // The inverse square root of a measurement's covariance in units of its sigma_px, I + v v^T with
 // v = J a / sigma_px its depth line (J the projection's Jacobian, a the depth axis in the camera
-// frame): 1 across v, 1 / sqrt(1 + |v|^2) along it.
+// frame): 1 across v, 1 / sqrt(1 + |v|^2) along it. Callers skip measurements without an axis.
 Mat2 whitening(const PoseMeasurement& m, const Mat23& J_proj, const SO3& R_c_w) {
-  if (m.depth_axis_w.isZero()) return Mat2::Identity();
   const Vec2 v = J_proj * (R_c_w * m.depth_axis_w) / m.sigma_px;
   const double n2 = v.squaredNorm();
   if (!(n2 > 0)) return Mat2::Identity();
@@ -105,13 +104,14 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
   out.inliers = 0;
   const Vec6 d_final = motion_at(out.T_c_w);
   for (size_t i = 0; i < ms.size(); ++i) {
+    // The projection's Jacobian only for the measurements it whitens.
+    const bool axis = !ms[i].depth_axis_w.isZero();
     Mat23 J_proj;
-    const auto uv = camera.project(seen_at(out.T_c_w * ms[i].p_w, d_final, ms[i].row_time), &J_proj);
+    const auto uv = camera.project(seen_at(out.T_c_w * ms[i].p_w, d_final, ms[i].row_time), axis ? &J_proj : nullptr);
     if (!uv) continue;
     const Vec2 e_px = ms[i].uv - *uv;
-    const double e2 = ms[i].depth_axis_w.isZero()
-                          ? e_px.squaredNorm() / (ms[i].sigma_px * ms[i].sigma_px)
-                          : (whitening(ms[i], J_proj, out.T_c_w.so3()) * e_px / ms[i].sigma_px).squaredNorm();
+    const double e2 = axis ? (whitening(ms[i], J_proj, out.T_c_w.so3()) * e_px / ms[i].sigma_px).squaredNorm()
+                           : e_px.squaredNorm() / (ms[i].sigma_px * ms[i].sigma_px);
     out.errors[i] = std::sqrt(e2);
     if (e2 >= c2 || e2 >= config.inlier_max_error * config.inlier_max_error) continue;
     const double t = 1.0 - e2 / c2;
