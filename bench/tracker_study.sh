@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Tracker options study (issue 4): the default tracker against its two measured options, over
-# three sampling seeds, because single runs on the long flights are chaotic.
+# Tracker options study (issue 4): the default tracker against its measured options, over
+# several sampling seeds (three by default), because single runs on the long flights are chaotic.
 #
 # Usage: bench/tracker_study.sh [OUT_DIR]   (default out/tracker_study)
 #   AEROPTAM_BIN   the aeroptam binary (default build/release/bin/aeroptam; a Release build)
@@ -19,14 +19,16 @@
 # (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction);
 # no-depth-uncertainty (`mapper.point_depth_sigma_px: 0`: every map point exact in the pose update and
 # PTAM's parallax minimum for every keyframe's new points, session 13's default).
-# CONFIGS="..." runs a subset. Each with `tracker.seed` 1, 2, 3,
+# CONFIGS="..." runs a subset. SEEDS="1 2 3 4 5 6" runs more seeds (default "1 2 3"). Each with
+# `tracker.seed` from SEEDS,
 # `aeroptam run --deterministic`, then
 # `aeroptam eval` (Sim(3) ATE against the sequence's groundtruth.txt); JOBS (default 2) at a time.
 #
 # Writes OUT_DIR/tracker_study.md (per sequence: median frames with a pose and median ATE in % of the
 # path with the range over the seeds; per configuration: the normal-light flights that meet the
 # issue's target, >= 98 % of the frames after initialisation tracked and ATE <= 0.5 % of the
-# path, in at least 2 of the 3 seeds) and the run folders runs/<sequence>/<config>_s<seed>/.
+# path, in at least two thirds of the seeds, and for each normal-light flight the number of seeds
+# that meet it) and the run folders runs/<sequence>/<config>_s<seed>/.
 set -euo pipefail
 [[ -n "${1:-}" ]] && out=$(realpath -m "$1")
 [[ -n "${AEROPTAM_BIN:-}" ]] && AEROPTAM_BIN=$(realpath -m "$AEROPTAM_BIN")
@@ -53,12 +55,17 @@ done
 
 # CONFIGS (space-separated) runs a subset, e.g. CONFIGS="default no-gate".
 read -r -a configs <<< "${CONFIGS:-default no-gate no-new-map drop-diverged rotation}"
+read -r -a seeds <<< "${SEEDS:-1 2 3}"
+(( ${#seeds[@]} > 0 )) || { echo "tracker_study: SEEDS is empty, expected seeds such as \"1 2 3\"" >&2; exit 1; }
+for seed in "${seeds[@]}"; do
+  [[ $seed =~ ^[0-9]+$ ]] || { echo "tracker_study: SEEDS: expected whole numbers, got '$seed'" >&2; exit 1; }
+done
 manifest="$out/manifest.tsv"
 jobs="$out/jobs.tsv"
 : > "$manifest"
 : > "$jobs"
 for c in "${configs[@]}"; do
-  for seed in 1 2 3; do
+  for seed in "${seeds[@]}"; do
     {
       echo "tracker:"
       echo "  seed: $seed"
@@ -74,7 +81,7 @@ done
 for seq in "${seqs[@]}"; do
   name=$(basename "$seq")
   for c in "${configs[@]}"; do
-    for seed in 1 2 3; do
+    for seed in "${seeds[@]}"; do
       run="$out/runs/$name/${c}_s$seed"
       printf '%s\t%s\t%s\t%s\n' "$name" "$c" "$seed" "$run" >> "$manifest"
       printf '%s\t%s\t%s\n' "$seq" "$out/${c}_s$seed.yaml" "$run" >> "$jobs"
@@ -94,10 +101,11 @@ export -f one_run
 echo "tracker_study: $(wc -l < "$jobs") runs, ${JOBS:-2} at a time" >&2
 tr '\t' '\n' < "$jobs" | xargs -d '\n' -n 3 -P "${JOBS:-2}" bash -c 'one_run "$@"' _
 
-python3 - "$manifest" "$out" "${configs[@]}" <<'PY'
+python3 - "$manifest" "$out" "${#seeds[@]}" "${configs[@]}" <<'PY'
 import json, os, statistics, sys
-manifest, out = sys.argv[1], sys.argv[2]
-configs = sys.argv[3:]
+manifest, out, n_seeds = sys.argv[1], sys.argv[2], int(sys.argv[3])
+configs = sys.argv[4:]
+need = -(-2 * n_seeds // 3)  # at least two thirds of the seeds (2 of 3)
 runs = {}
 order = []
 for line in open(manifest):
@@ -137,16 +145,18 @@ for name in order:
     frames = runs[(name, configs[0])][0]["frames"]
     lines.append(f"| {name} | {frames} | " + " | ".join(cell(runs[(name, c)]) for c in configs) + " |")
 lines.append("")
-lines.append("Cells: median frames with a pose (tracked, or posed from the initialisation's trails) / median ATE in % of the path (min-max over seeds 1-3); in the sum below a run without an ATE counts 100 %.")
+lines.append(f"Cells: median frames with a pose (tracked, or posed from the initialisation's trails) / median ATE in % of the path (min-max over the {n_seeds} seeds); in the sum below a run without an ATE counts 100 %.")
 lines.append("")
-lines.append("| configuration | normal-light flights meeting the target (>= 2 of 3 seeds) | sum of median ATE %, simulated flights |")
-lines.append("|---|---|---|")
+lines.append(f"| configuration | normal-light flights meeting the target (>= {need} of {n_seeds} seeds) | seeds meeting it, per normal-light flight | sum of median ATE %, simulated flights |")
+lines.append("|---|---|---|---|")
 for c in configs:
     normal = [n for n in order if "_normal_" in n]
-    ok = [n for n in normal if sum(meets(r) for r in runs[(n, c)]) >= 2]
+    met = {n: sum(meets(r) for r in runs[(n, c)]) for n in normal}
+    ok = [n for n in normal if met[n] >= need]
+    per = ", ".join(f"{n.split('_normal_')[-1]} {met[n]}" for n in normal)
     sim = [n for n in order if "_normal_" in n or "_dim_" in n]
     total = sum(statistics.median([r["ate_pct"] if r["ate_pct"] is not None else 100.0 for r in runs[(n, c)]]) for n in sim)
-    lines.append(f"| {c} | {len(ok)} of {len(normal)}" + (f" ({', '.join(ok)})" if ok else "") + f" | {total:.1f} |")
+    lines.append(f"| {c} | {len(ok)} of {len(normal)}" + (f" ({', '.join(ok)})" if ok else "") + f" | {per} | {total:.1f} |")
 open(os.path.join(out, "tracker_study.md"), "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 PY
