@@ -98,7 +98,11 @@ Result<CornerDetector> CornerDetector::create(const FastPolicyConfig& config, co
 
 image::LevelCounts CornerDetector::detect(const image::ImagePyramid& pyramid, image::FrameCorners& out,
                                           bool is_keyframe_candidate) {
-  if (grid_) return grid_->detect(pyramid, out);
+  if (grid_) {
+    grid_->detect(pyramid, out);
+    for (int l = 0; l < out.num_levels; ++l) image::remove_masked(out.levels[static_cast<std::size_t>(l)], l, fast_.config().mask);
+    return out.counts();
+  }
   if (adaptive_) adaptive_->begin_frame();
   return fast_.detect(pyramid, out, is_keyframe_candidate);
 }

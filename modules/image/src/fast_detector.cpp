@@ -44,6 +44,12 @@ Status FastConfig::validate() const {
   if (shi_tomasi_half_box < 1) {
     return make_error("", "fast.shi_tomasi_half_box", "expected >= 1, got " + std::to_string(shi_tomasi_half_box));
   }
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    const auto& r = mask[i];
+    if (!(r[0] >= 0 && r[1] >= 0 && r[0] < r[2] && r[1] < r[3]))
+      return make_error("", "fast.mask[" + std::to_string(i) + "]",
+                        "expected a rectangle [x0, y0, x1, y1] of level-0 pixels with 0 <= x0 < x1 and 0 <= y0 < y1");
+  }
   if (candidate_border < shi_tomasi_half_box + 1) {
     return make_error("", "fast.candidate_border",
                       "expected >= shi_tomasi_half_box + 1 = " + std::to_string(shi_tomasi_half_box + 1) + ", got " +
@@ -75,6 +81,23 @@ void FastDetector::detect_level(const cv::Mat& image, int threshold, LevelCorner
   });
 }
 
+void remove_masked(LevelCorners& corners, int level, const std::vector<std::array<int, 4>>& mask) {
+  if (mask.empty() || corners.empty()) return;
+  const double scale = std::ldexp(1.0, level);
+  auto masked = [&](const Corner& c) {
+    const double x = (c.x + 0.5) * scale - 0.5;
+    const double y = (c.y + 0.5) * scale - 0.5;
+    return std::any_of(mask.begin(), mask.end(), [&](const std::array<int, 4>& r) { return x >= r[0] && x < r[2] && y >= r[1] && y < r[3]; });
+  };
+  const auto all = corners.corners();
+  if (std::none_of(all.begin(), all.end(), masked)) return;
+  std::vector<Corner> kept;
+  kept.reserve(all.size());
+  for (const Corner& c : all)
+    if (!masked(c)) kept.push_back(c);
+  corners.assign(std::move(kept), corners.height());
+}
+
 LevelCounts FastDetector::detect(const ImagePyramid& pyramid, FrameCorners& out, bool is_keyframe_candidate) {
   AEROPTAM_CHECK(!pyramid.empty(), "FastDetector::detect on an empty pyramid");
   const int n = pyramid.num_levels();
@@ -82,6 +105,7 @@ LevelCounts FastDetector::detect(const ImagePyramid& pyramid, FrameCorners& out,
   out.thresholds = policy_->thresholds();
   for (int l = 0; l < n; ++l) {
     detect_level(pyramid.level(l), out.thresholds[static_cast<std::size_t>(l)], out.levels[static_cast<std::size_t>(l)]);
+    remove_masked(out.levels[static_cast<std::size_t>(l)], l, config_.mask);
   }
   for (int l = n; l < kMaxLevels; ++l) out.levels[static_cast<std::size_t>(l)].reset(0);
   out.rounds = 1;
@@ -93,6 +117,7 @@ LevelCounts FastDetector::detect(const ImagePyramid& pyramid, FrameCorners& out,
       const auto i = static_cast<std::size_t>(l);
       if (next[i] == out.thresholds[i]) continue;
       detect_level(pyramid.level(l), next[i], out.levels[i]);
+      remove_masked(out.levels[i], l, config_.mask);
     }
     out.thresholds = next;
     ++out.rounds;

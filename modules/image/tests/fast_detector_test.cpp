@@ -83,6 +83,43 @@ TEST(FastDetector, FindsSquareCornersOnEveryLevel) {
   }
 }
 
+// Squares 0-3 are the top row (x 32..640, y 32..96): a mask over the first two keeps every
+// corner of the others on every level and none inside the rectangle.
+TEST(FastDetector, MaskedRectanglesKeepNoCornerOnAnyLevel) {
+  const std::vector<Square> squares = grid_of_squares(std::vector<int>(12, 200));
+  const cv::Mat im = render_squares(640, 480, 40, squares);
+  const ImagePyramid pyr = ImagePyramid::build(im).value();
+  FastDetector plain;
+  FrameCorners all;
+  plain.detect(pyr, all);
+  FastConfig config;
+  config.mask = {{0, 0, 280, 120}};
+  FastDetector masked(config);
+  FrameCorners kept;
+  const LevelCounts counts = masked.detect(pyr, kept);
+  for (int l = 0; l < 4; ++l) {
+    const auto i = static_cast<std::size_t>(l);
+    const double k = level_scale(l);
+    int inside = 0;
+    for (const Corner& c : all.levels[i].corners()) {
+      const double x = (c.x + 0.5) * k - 0.5, y = (c.y + 0.5) * k - 0.5;
+      inside += x < 280 && y < 120;
+    }
+    ASSERT_GT(inside, 0) << "level " << l;
+    EXPECT_EQ(kept.levels[i].size() + static_cast<std::size_t>(inside), all.levels[i].size()) << "level " << l;
+    EXPECT_EQ(counts.corners[i], static_cast<int>(kept.levels[i].size()));
+    for (const Corner& c : kept.levels[i].corners()) {
+      const double x = (c.x + 0.5) * k - 0.5, y = (c.y + 0.5) * k - 0.5;
+      EXPECT_FALSE(x < 280 && y < 120) << "level " << l << " kept " << c.x << "," << c.y;
+    }
+    // The row index still answers radius queries after the removal.
+    std::vector<Corner> near;
+    const Vec2 free_corner = square_corners(squares[3], l)[0];
+    kept.corners_in_circle(l, free_corner, 2.0, near);
+    EXPECT_GE(near.size(), 3U) << "level " << l;
+  }
+}
+
 TEST(FastDetector, ThresholdIsAppliedPerLevel) {
   // 12 squares of contrast 6..72 above a background of 100.
   std::vector<int> values;
@@ -349,6 +386,11 @@ TEST(FastDetector, ConfigValidationNamesTheField) {
   c = FastConfig{};
   c.candidate_min_count = -1;
   EXPECT_NE(c.validate().error().message.find("fast.candidate_min_count"), std::string::npos);
+  c = FastConfig{};
+  c.mask = {{0, 0, 10, 10}, {20, 10, 20, 30}};  // the second is empty (x0 == x1)
+  EXPECT_NE(c.validate().error().message.find("fast.mask[1]"), std::string::npos);
+  c.mask = {{-1, 0, 10, 10}};
+  EXPECT_NE(c.validate().error().message.find("fast.mask[0]"), std::string::npos);
 }
 
 }  // namespace

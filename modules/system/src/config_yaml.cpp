@@ -24,6 +24,7 @@ void visit_fields(V& v, image::FastConfig& c) {
   v("candidate_floor_shi_tomasi", c.candidate_floor_shi_tomasi);
   v("candidate_border", c.candidate_border);
   v("shi_tomasi_half_box", c.shi_tomasi_half_box);
+  v("mask", c.mask);
 }
 template <class V>
 void visit_fields(V& v, fast::AdaptiveFastConfig& c) {
@@ -309,6 +310,8 @@ struct Reader {
   template <class T>
   static const char* type_name() {
     if constexpr (std::is_same_v<T, std::array<int, 4>>) return "a list of 4 integers (levels 0..3)";
+    else if constexpr (std::is_same_v<T, std::vector<std::array<int, 4>>>)
+      return "a list of rectangles [x0, y0, x1, y1] (level-0 pixels)";
     else if constexpr (std::is_same_v<T, std::string>) return "a name";
     else if constexpr (std::is_same_v<T, bool>) return "true or false";
     else if constexpr (std::is_integral_v<T>) return "an integer";
@@ -324,6 +327,14 @@ struct Writer {
     if constexpr (std::is_same_v<T, std::array<int, 4>>) {
       out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
       for (int x : field) out << x;
+      out << YAML::EndSeq;
+    } else if constexpr (std::is_same_v<T, std::vector<std::array<int, 4>>>) {
+      out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (const auto& r : field) {
+        out << YAML::Flow << YAML::BeginSeq;
+        for (int x : r) out << x;
+        out << YAML::EndSeq;
+      }
       out << YAML::EndSeq;
     } else {
       out << YAML::Key << key << YAML::Value << field;

@@ -78,6 +78,23 @@ TEST(ConfigYaml, FastPolicyByNameAndPerLevelLists) {
   auto short_list = parse_system_config("tracker:\n  corner_policy:\n    fixed:\n      thresh_i: [1, 2]\n", "fast.yaml");
   EXPECT_FALSE(short_list.ok());
 }
+
+TEST(ConfigYaml, DetectionMaskRectanglesRoundTripAndNameBadOnes) {
+  auto c = parse_system_config("tracker:\n  fast:\n    mask: [[45, 240, 180, 480], [0, 232, 300, 258]]\n", "mask.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_EQ(c->tracker.fast.mask.size(), 2u);
+  EXPECT_EQ(c->tracker.fast.mask[1], (std::array<int, 4>{0, 232, 300, 258}));
+  const auto again = parse_system_config(dump_system_config(*c), "again.yaml");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->tracker.fast.mask, c->tracker.fast.mask);
+  EXPECT_TRUE(SystemConfig{}.tracker.fast.mask.empty());
+  auto shape = parse_system_config("tracker:\n  fast:\n    mask: [[1, 2, 3]]\n", "mask.yaml");
+  ASSERT_FALSE(shape.ok());
+  EXPECT_EQ(shape.error().message, "mask.yaml:3: tracker.fast.mask: expected a list of rectangles [x0, y0, x1, y1] (level-0 pixels)");
+  auto empty = parse_system_config("tracker:\n  fast:\n    mask: [[10, 10, 5, 20]]\n", "mask.yaml");
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().message.find("fast.mask[0]"), std::string::npos) << empty.error().message;
+}
 }  // namespace
 }  // namespace aeroptam::system
 

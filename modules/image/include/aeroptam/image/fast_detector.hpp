@@ -96,10 +96,19 @@ struct FastConfig {
   int candidate_border = 10;
   /// Half size of the Shi-Tomasi box (PTAM: 3, i.e. 7x7). >= 1 and < candidate_border.
   int shi_tomasi_half_box = 3;
+  /// Image regions where no corner is kept, on any level: rectangles {x0, y0, x1, y1} in level-0
+  /// pixels, x0 <= x < x1, y0 <= y < y1 (a corner of level L counts at its level-0 position). For
+  /// what the camera always sees of the vehicle (the Crazyflie clips' propeller and motor):
+  /// corners there move with the camera and would become map points that do not exist.
+  std::vector<std::array<int, 4>> mask;
 
   /// Names the first bad field, or success.
   Status validate() const;
 };
+
+/// Removes from `corners` (of pyramid level `level`) those inside a rectangle of `mask`
+/// (FastConfig::mask); nothing to do for an empty mask.
+void remove_masked(LevelCorners& corners, int level, const std::vector<std::array<int, 4>>& mask);
 
 /// FAST 9-16 score of pixel (x, y) of a CV_8UC1 image: the largest threshold t at which it is
 /// still a corner (9 contiguous circle pixels all brighter than centre + t or all darker than
