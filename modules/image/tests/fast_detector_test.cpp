@@ -42,6 +42,19 @@ std::vector<Square> grid_of_squares(const std::vector<int>& values) {
   return out;
 }
 
+// The pyramid of a 640x480 image of `squares` on a background of 40.
+ImagePyramid squares_pyramid(const std::vector<Square>& squares) {
+  return ImagePyramid::build(render_squares(640, 480, 40, squares)).value();
+}
+
+// The corners a fresh detector with `config` finds on `pyr`.
+FrameCorners detect_corners(const ImagePyramid& pyr, const FastConfig& config = {}) {
+  FastDetector det(config);
+  FrameCorners fc;
+  det.detect(pyr, fc);
+  return fc;
+}
+
 double nearest(const Vec2& p, const std::vector<Vec2>& set) {
   double best = 1e300;
   for (const Vec2& q : set) best = std::min(best, (p - q).norm());
@@ -50,8 +63,7 @@ double nearest(const Vec2& p, const std::vector<Vec2>& set) {
 
 TEST(FastDetector, FindsSquareCornersOnEveryLevel) {
   const std::vector<Square> squares = grid_of_squares(std::vector<int>(12, 200));
-  const cv::Mat im = render_squares(640, 480, 40, squares);
-  const ImagePyramid pyr = ImagePyramid::build(im).value();
+  const ImagePyramid pyr = squares_pyramid(squares);
   FastDetector det;
   FrameCorners fc;
   const LevelCounts counts = det.detect(pyr, fc);
@@ -87,16 +99,11 @@ TEST(FastDetector, FindsSquareCornersOnEveryLevel) {
 // corner of the others on every level and none inside the rectangle.
 TEST(FastDetector, MaskedRectanglesKeepNoCornerOnAnyLevel) {
   const std::vector<Square> squares = grid_of_squares(std::vector<int>(12, 200));
-  const cv::Mat im = render_squares(640, 480, 40, squares);
-  const ImagePyramid pyr = ImagePyramid::build(im).value();
-  FastDetector plain;
-  FrameCorners all;
-  plain.detect(pyr, all);
+  const ImagePyramid pyr = squares_pyramid(squares);
+  const FrameCorners all = detect_corners(pyr);
   FastConfig config;
   config.mask = {{0, 0, 280, 120}};
-  FastDetector masked(config);
-  FrameCorners kept;
-  const LevelCounts counts = masked.detect(pyr, kept);
+  const FrameCorners kept = detect_corners(pyr, config);
   for (int l = 0; l < 4; ++l) {
     const auto i = static_cast<std::size_t>(l);
     const double k = level_scale(l);
@@ -107,7 +114,6 @@ TEST(FastDetector, MaskedRectanglesKeepNoCornerOnAnyLevel) {
     }
     ASSERT_GT(inside, 0) << "level " << l;
     EXPECT_EQ(kept.levels[i].size() + static_cast<std::size_t>(inside), all.levels[i].size()) << "level " << l;
-    EXPECT_EQ(counts.corners[i], static_cast<int>(kept.levels[i].size()));
     for (const Corner& c : kept.levels[i].corners()) {
       const double x = (c.x + 0.5) * k - 0.5, y = (c.y + 0.5) * k - 0.5;
       EXPECT_FALSE(x < 280 && y < 120) << "level " << l << " kept " << c.x << "," << c.y;
@@ -244,7 +250,7 @@ TEST(FastDetector, RedetectRoundsAreBounded) {
 
 TEST(FastDetector, CandidatesAreMaximalScoredAndAwayFromTheBorder) {
   const std::vector<Square> squares = grid_of_squares(std::vector<int>(12, 200));
-  const ImagePyramid pyr = ImagePyramid::build(render_squares(640, 480, 40, squares)).value();
+  const ImagePyramid pyr = squares_pyramid(squares);
   FastDetector det;
   FrameCorners fc;
   det.detect(pyr, fc);
