@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "aeroptam/eval/trajectory_eval.hpp"
+#include "aeroptam/image/pyramid.hpp"
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/sim/sequence.hpp"
 #include "aeroptam/system/system.hpp"
@@ -27,6 +28,7 @@ struct RunResult {
   std::vector<tracking::FrameResult> results;  // every processed frame's result
   int relocalisations = 0;
   int maps = 0;
+  std::shared_ptr<const map::MapSnapshot> map;  // the final map
 };
 
 // Renders `flight` of `scene` (default the meeting room) once into a cache folder.
@@ -93,6 +95,7 @@ RunResult run_system(const std::filesystem::path& seq, const system::SystemConfi
   out.trajectory_text = text.str();
   out.relocalisations = (*sys)->relocalisations();
   out.maps = (*sys)->maps();
+  out.map = (*sys)->map_snapshot();
   return out;
 }
 
@@ -239,6 +242,39 @@ TEST(SystemSim, DroppingDivergedMatchesTracksTheSurveyWithinTheTarget) {
   cfg.tracker.drop_diverged = true;
   // Measured: 0.27 % of the path (default: 0.71 %); the target is 0.5 %.
   expect_tracked_accurately(run_system(seq, cfg), seq, 0.98, 0.005);
+}
+
+// The detection mask (tracker.fast.mask) over the left 40 % of the image: the survey still
+// initialises and tracks, and nothing of the map comes from the masked part: no point's source
+// pixel (a sub-pixel position may leave its corner by up to a level-3 pixel, 8 level-0 pixels)
+// and no keyframe's mapper candidate lies in it.
+TEST(SystemSim, NothingOfTheMapComesFromTheMaskedPartOfTheImage) {
+  const auto seq = simulated("survey", 240);
+  auto cfg = deterministic_config();
+  constexpr int kMaskRight = 256;
+  cfg.tracker.fast.mask = {{0, 0, kMaskRight, 1000}};
+  const auto r = run_system(seq, cfg);
+  expect_tracked_accurately(r, seq, 0.98, 0.015);
+  ASSERT_TRUE(r.map);
+  int points = 0;
+  for (const auto& p : r.map->points) {
+    if (p.bad) continue;
+    ++points;
+    EXPECT_GE(p.source_uv.x(), kMaskRight - 8.0) << "point " << p.id;
+  }
+  EXPECT_GT(points, 200);
+  // The keyframes' mapper candidates (corners) are all outside it.
+  for (const auto& kf : r.map->keyframes) {
+    for (int l = 0; l < kf.features->candidates.num_levels; ++l) {
+      for (const auto& c : kf.features->candidates.levels[static_cast<size_t>(l)])
+        EXPECT_GE(image::level_to_zero(Vec2(c.pos.x, c.pos.y), l).x(), kMaskRight) << "keyframe " << kf.id << " level " << l;
+    }
+  }
+  // Without the mask the map does use that part of the image.
+  const auto plain = run_system(seq, deterministic_config());
+  int left = 0;
+  for (const auto& p : plain.map->points) left += !p.bad && p.source_uv.x() < kMaskRight - 8.0;
+  EXPECT_GT(left, 50);
 }
 
 TEST(SystemSim, RotationEstimatorKeepsTrackingTheSurvey) {

@@ -81,14 +81,14 @@ void FastDetector::detect_level(const cv::Mat& image, int threshold, LevelCorner
   });
 }
 
+bool in_mask(double x, double y, const std::vector<std::array<int, 4>>& mask) {
+  return std::any_of(mask.begin(), mask.end(), [&](const std::array<int, 4>& r) { return x >= r[0] && x < r[2] && y >= r[1] && y < r[3]; });
+}
+
 void remove_masked(LevelCorners& corners, int level, const std::vector<std::array<int, 4>>& mask) {
   if (mask.empty() || corners.empty()) return;
   const double scale = std::ldexp(1.0, level);
-  auto masked = [&](const Corner& c) {
-    const double x = (c.x + 0.5) * scale - 0.5;
-    const double y = (c.y + 0.5) * scale - 0.5;
-    return std::any_of(mask.begin(), mask.end(), [&](const std::array<int, 4>& r) { return x >= r[0] && x < r[2] && y >= r[1] && y < r[3]; });
-  };
+  auto masked = [&](const Corner& c) { return in_mask((c.x + 0.5) * scale - 0.5, (c.y + 0.5) * scale - 0.5, mask); };
   const auto all = corners.corners();
   if (std::none_of(all.begin(), all.end(), masked)) return;
   std::vector<Corner> kept;

@@ -6,6 +6,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "aeroptam/core/median.hpp"
+#include "aeroptam/image/fast_detector.hpp"
 
 namespace aeroptam::tracking {
 
@@ -26,8 +27,8 @@ Status InitialiserConfig::validate() const {
 }
 
 Initialiser::Initialiser(const Camera& camera, InitialiserConfig config,
-                         std::function<void(map::FrameFeatures&)> make_candidates)
-    : camera_(camera), config_(std::move(config)), make_candidates_(std::move(make_candidates)) {}
+                         std::function<void(map::FrameFeatures&)> make_candidates, std::vector<std::array<int, 4>> mask)
+    : camera_(camera), config_(std::move(config)), make_candidates_(std::move(make_candidates)), mask_(std::move(mask)) {}
 
 void Initialiser::reset() {
   reference_.reset();
@@ -49,6 +50,7 @@ void Initialiser::start_reference(const std::shared_ptr<map::FrameFeatures>& fra
   const int border = 12;
   if (img.cols > 2 * border && img.rows > 2 * border)
     mask(cv::Rect(border, border, img.cols - 2 * border, img.rows - 2 * border)).setTo(255);
+  for (const auto& r : mask_) mask(cv::Rect(r[0], r[1], r[2] - r[0], r[3] - r[1]) & cv::Rect(0, 0, img.cols, img.rows)).setTo(0);
   cv::goodFeaturesToTrack(img, corners, config_.max_corners, config_.corner_quality, config_.corner_min_distance, mask);
   if (static_cast<int>(corners.size()) < config_.min_trails) return;  // try again next frame
   reference_ = frame;
@@ -87,7 +89,7 @@ std::optional<map::InitialMapProposal> Initialiser::add_frame(const std::shared_
     if (!ok_f[i] || !ok_b[i]) continue;
     const cv::Point2f d = back[i] - current_[i];
     if (d.dot(d) > fb2) continue;
-    if (!camera_.in_image(Vec2(next[i].x, next[i].y), 4.0)) continue;
+    if (!camera_.in_image(Vec2(next[i].x, next[i].y), 4.0) || image::in_mask(next[i].x, next[i].y, mask_)) continue;
     o2.push_back(origin_[i]);
     c2.push_back(next[i]);
     t2.push_back(trail_[i]);

@@ -97,7 +97,7 @@ Tracker::Tracker(const Camera& camera, TrackerConfig config, const map::Map& map
       map_(map),
       inbox_(inbox),
       detector_(make_detector(camera_, config_)),
-      initialiser_(camera, config_.initialiser, [this](map::FrameFeatures& f) { make_candidates(f); }),
+      initialiser_(camera, config_.initialiser, [this](map::FrameFeatures& f) { make_candidates(f); }, config_.fast.mask),
       rng_(config_.seed) {
   AEROPTAM_CHECK(config_.validate().ok(), config_.validate().error().message);
 }

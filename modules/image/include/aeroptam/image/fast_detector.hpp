@@ -106,6 +106,9 @@ struct FastConfig {
   Status validate() const;
 };
 
+/// Whether level-0 position (x, y) lies inside a rectangle of `mask` (FastConfig::mask).
+bool in_mask(double x, double y, const std::vector<std::array<int, 4>>& mask);
+
 /// Removes from `corners` (of pyramid level `level`) those inside a rectangle of `mask`
 /// (FastConfig::mask); nothing to do for an empty mask.
 void remove_masked(LevelCorners& corners, int level, const std::vector<std::array<int, 4>>& mask);

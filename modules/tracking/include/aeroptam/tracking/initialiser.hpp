@@ -9,6 +9,7 @@
 // triangulated: geometry/two_view.hpp). Pure rotation and a static camera are refused by the
 // parallax test, so the tracker keeps waiting and says why. Too few surviving trails restart the
 // reference on the current frame.
+#include <array>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -77,9 +78,10 @@ struct TrailHistory {
 
 class Initialiser {
  public:
-  /// `make_candidates` fills a frame's mapper candidates (both keyframes need them).
+  /// `make_candidates` fills a frame's mapper candidates (both keyframes need them). No trail
+  /// starts or stays inside a rectangle of `mask` (the detector's, image::FastConfig::mask).
   Initialiser(const Camera& camera, InitialiserConfig config,
-              std::function<void(map::FrameFeatures&)> make_candidates);
+              std::function<void(map::FrameFeatures&)> make_candidates, std::vector<std::array<int, 4>> mask = {});
 
   /// Feeds one frame. Returns a proposal when two-view geometry succeeded with this frame as the
   /// second view; otherwise nullopt and `status` says what it is waiting for.
@@ -98,6 +100,7 @@ class Initialiser {
   Camera camera_;
   InitialiserConfig config_;
   std::function<void(map::FrameFeatures&)> make_candidates_;
+  std::vector<std::array<int, 4>> mask_;
   std::shared_ptr<map::FrameFeatures> reference_;
   cv::Mat previous_;                  // level-0 image of the previous frame
   std::vector<cv::Point2f> origin_;   // trail start (reference frame)
