@@ -29,23 +29,13 @@ Camera make_camera(int width, int height, const CameraParams& params) {
   return *camera;
 }
 
-// The TUM RGB-D fr1 Kinect calibration (radtan, mild).
+// A Kinect-like calibration (radtan, mild; made-up values of that camera's kind).
 RadTanParams tum_fr1_params() {
-  return {517.3, 516.5, 318.6, 255.3, 0.262383, -0.953104, -0.005358, 0.002628, 1.163314};
+  return {517.3, 516.5, 318.6, 255.3, 0.25, -0.9, -0.005, 0.0025, 1.1};
 }
-// The Crazyflie AI-deck wide-FOV calibration (radtan, strong: its image corners are ~60 degrees
-// off-axis where the polynomial is extrapolated).
-RadTanParams crazyflie_params() {
-  return {210.24,
-          211.48,
-          318.51,
-          252.48,
-          0.19941623511989434,
-          -0.20736409267316344,
-          0.0007040531507409564,
-          0.0008060182732909919,
-          0.047875485130274044};
-}
+// A wide-FOV calibration like the Crazyflie FPV camera's (radtan, strong: its image corners are
+// ~60 degrees off-axis where the polynomial is extrapolated; made-up values of that kind).
+RadTanParams crazyflie_params() { return {210.24, 211.48, 318.51, 252.48, 0.2, -0.21, 0.0007, 0.0008, 0.048}; }
 // PTAM's example camera.cfg [1.0245 1.36692 0.498765 0.526057 0.921826] for 640x480, converted
 // to our pixel convention (fx = W fx_n, cx = W cx_n - 0.5).
 AtanParams ptam_atan_params() {

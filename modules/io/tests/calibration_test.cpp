@@ -19,22 +19,23 @@ std::filesystem::path write_file(const std::filesystem::path& p, const std::stri
   return p;
 }
 
+// Made-up values in the sequence-folder format (not any real camera's).
 const char* kSequenceRadtan = R"(# a comment
 camera_model: pinhole
 width: 752
 height: 480
-fx: 458.654
-fy: 457.296
-cx: 367.215
-cy: 248.375
-distortion_model: radtan          # OpenCV plumb_bob order k1 k2 p1 p2
-distortion_coeffs: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
+fx: 450.5
+fy: 449.25
+cx: 370.75
+cy: 245.5
+distortion_model: radtan   # k1 k2 p1 p2
+distortion_coeffs: [-0.25, 0.065, 0.0002, 1.5e-05]
 rate_hz: 20
 color: mono8
-T_body_cam0: [0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975,
-              0.999557249008, 0.0149672133247, 0.025715529948, -0.064676986768,
-             -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949,
-              0.0, 0.0, 0.0, 1.0]
+T_body_cam0: [0.0, -1.0, 0.0, -0.02,
+              1.0,  0.0, 0.0, -0.065,
+              0.0,  0.0, 1.0, 0.01,
+              0.0,  0.0, 0.0, 1.0]
 )";
 
 TEST(Calibration, SequenceYamlRadtanWithExtrinsic) {
@@ -45,22 +46,22 @@ TEST(Calibration, SequenceYamlRadtanWithExtrinsic) {
   EXPECT_EQ(c->path, p.string());
   EXPECT_EQ(c->camera.width(), 752);
   EXPECT_EQ(c->camera.height(), 480);
-  EXPECT_DOUBLE_EQ(c->camera.fx(), 458.654);
-  EXPECT_DOUBLE_EQ(c->camera.fy(), 457.296);
-  EXPECT_DOUBLE_EQ(c->camera.cx(), 367.215);
-  EXPECT_DOUBLE_EQ(c->camera.cy(), 248.375);
+  EXPECT_DOUBLE_EQ(c->camera.fx(), 450.5);
+  EXPECT_DOUBLE_EQ(c->camera.fy(), 449.25);
+  EXPECT_DOUBLE_EQ(c->camera.cx(), 370.75);
+  EXPECT_DOUBLE_EQ(c->camera.cy(), 245.5);
   EXPECT_DOUBLE_EQ(c->rate_hz, 20.0);
   const auto* rt = std::get_if<RadTanParams>(&c->camera.params());
   ASSERT_NE(rt, nullptr);
-  EXPECT_DOUBLE_EQ(rt->k1, -0.28340811);
-  EXPECT_DOUBLE_EQ(rt->k2, 0.07395907);
-  EXPECT_DOUBLE_EQ(rt->p1, 0.00019359);
-  EXPECT_DOUBLE_EQ(rt->p2, 1.76187114e-05);
+  EXPECT_DOUBLE_EQ(rt->k1, -0.25);
+  EXPECT_DOUBLE_EQ(rt->k2, 0.065);
+  EXPECT_DOUBLE_EQ(rt->p1, 0.0002);
+  EXPECT_DOUBLE_EQ(rt->p2, 1.5e-05);
   EXPECT_DOUBLE_EQ(rt->k3, 0.0);
   ASSERT_TRUE(c->T_body_cam.has_value());
-  EXPECT_NEAR(c->T_body_cam->translation().x(), -0.0216401454975, 1e-12);
-  EXPECT_NEAR(c->T_body_cam->translation().z(), 0.00981073058949, 1e-12);
-  EXPECT_NEAR(c->T_body_cam->rotation()(1, 0), 0.999557249008, 1e-6);
+  EXPECT_NEAR(c->T_body_cam->translation().x(), -0.02, 1e-12);
+  EXPECT_NEAR(c->T_body_cam->translation().z(), 0.01, 1e-12);
+  EXPECT_NEAR(c->T_body_cam->rotation()(1, 0), 1.0, 1e-6);
 }
 
 TEST(Calibration, SequenceYamlNoneAtanEquidistant) {
@@ -99,18 +100,18 @@ comment: VI-Sensor cam0 (MT9M034)
 T_BS:
   cols: 4
   rows: 4
-  data: [0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975,
-         0.999557249008, 0.0149672133247, 0.025715529948, -0.064676986768,
-        -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949,
+  data: [0.0000005, -0.9999995, 0.0, -0.02,
+         0.9999995, 0.0000005, 0.0, -0.065,
+         0.0, 0.0, 1.0000004, 0.01,
          0.0, 0.0, 0.0, 1.0]
 
 # Camera specific definitions.
 rate_hz: 20
 resolution: [752, 480]
 camera_model: pinhole
-intrinsics: [458.654, 457.296, 367.215, 248.375] #fu, fv, cu, cv
+intrinsics: [450.5, 449.25, 370.75, 245.5] #fu, fv, cu, cv
 distortion_model: radial-tangential
-distortion_coefficients: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]
+distortion_coefficients: [-0.25, 0.065, 0.0002, 1.5e-05]
 )";
 
 TEST(Calibration, EurocSensorYaml) {
@@ -118,12 +119,12 @@ TEST(Calibration, EurocSensorYaml) {
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->format, "euroc-yaml");
   EXPECT_EQ(c->camera.width(), 752);
-  EXPECT_DOUBLE_EQ(c->camera.fx(), 458.654);
-  EXPECT_DOUBLE_EQ(c->camera.cy(), 248.375);
+  EXPECT_DOUBLE_EQ(c->camera.fx(), 450.5);
+  EXPECT_DOUBLE_EQ(c->camera.cy(), 245.5);
   EXPECT_DOUBLE_EQ(c->rate_hz, 20.0);
   EXPECT_EQ(c->camera.model_name(), "radtan");
   ASSERT_TRUE(c->T_body_cam.has_value());
-  EXPECT_NEAR(c->T_body_cam->translation().y(), -0.064676986768, 1e-12);
+  EXPECT_NEAR(c->T_body_cam->translation().y(), -0.065, 1e-12);
   // The rotation block is orthonormal to ~1e-6 in the file; from_matrix projects it.
   EXPECT_NEAR((c->T_body_cam->rotation() * c->T_body_cam->rotation().transpose() - Mat3::Identity()).norm(), 0, 1e-9);
 }
@@ -170,12 +171,12 @@ TEST(Calibration, OpenCvRationalTermsMustBeZero) {
 }
 
 const char* kMonoNavJson = R"({
-  "RMS": 0.33129824379597467,
-  "CameraMatrix": [[210.24118591854983, 0.0, 318.51182284207556],
-                   [0.0, 211.4846805698751, 252.48457990317036],
+  "RMS": 0.33,
+  "CameraMatrix": [[210.5, 0.0, 318.5],
+                   [0.0, 211.25, 252.5],
                    [0.0, 0.0, 1.0]],
-  "DistortionCoefficients": [0.19941623511989434, -0.20736409267316344, 0.0007040531507409564,
-                             0.0008060182732909919, 0.047875485130274044],
+  "DistortionCoefficients": [0.2, -0.21, 0.0007,
+                             0.0008, 0.048],
   "ROI": [84, 71, 469, 350]
 })";
 
@@ -190,12 +191,12 @@ TEST(Calibration, OpenCvJsonNeedsSizeHint) {
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->format, "opencv-json");
   EXPECT_EQ(c->camera.width(), 640);
-  EXPECT_DOUBLE_EQ(c->camera.fx(), 210.24118591854983);
-  EXPECT_DOUBLE_EQ(c->camera.cy(), 252.48457990317036);
+  EXPECT_DOUBLE_EQ(c->camera.fx(), 210.5);
+  EXPECT_DOUBLE_EQ(c->camera.cy(), 252.5);
   const auto* rt = std::get_if<RadTanParams>(&c->camera.params());
   ASSERT_NE(rt, nullptr);
-  EXPECT_DOUBLE_EQ(rt->k1, 0.19941623511989434);
-  EXPECT_DOUBLE_EQ(rt->k3, 0.047875485130274044);
+  EXPECT_DOUBLE_EQ(rt->k1, 0.2);
+  EXPECT_DOUBLE_EQ(rt->k3, 0.048);
 }
 
 TEST(Calibration, PtamCameraCfgConvertsPixelCentre) {
@@ -288,7 +289,7 @@ TEST(Calibration, SaveLoadRoundTripEveryModel) {
   const auto dir = testing::temp_dir();
   const std::vector<CameraParams> models = {
       PinholeParams{500.125, 501.5, 319.75, 239.25},
-      RadTanParams{458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.001},
+      RadTanParams{450.5, 449.25, 370.75, 245.5, -0.25, 0.065, 0.0002, 1.5e-05, 0.001},
       AtanParams{210.1, 211.2, 318.5, 252.5, 0.92345678901234},
       EquidistantParams{300, 301, 320, 240, 0.1, -0.01, 0.002, -0.0003},
   };

@@ -158,7 +158,7 @@ TEST(FrameSource, EurocAslLayouts) {
     const fs::path cam = layout == "." ? dir : dir / layout;
     std::string csv = "#timestamp [ns],filename\n";
     for (int i = 0; i < 4; ++i) {
-      const std::string ns = std::to_string(1403715273262142976LL + 50000000LL * i);
+      const std::string ns = std::to_string(1400000273262142976LL + 50000000LL * i);
       write_image(cam / "data" / (ns + ".png"), pattern(i));
       csv += ns + "," + ns + ".png\n";
     }
@@ -169,7 +169,7 @@ TEST(FrameSource, EurocAslLayouts) {
     EXPECT_EQ(src->kind(), SourceKind::kEuroc);
     const auto all = read_all(*src);
     ASSERT_EQ(all.frames.size(), 4u) << layout;
-    EXPECT_NEAR(all.frames[0].t_s, 1403715273.262142976, 1e-6);
+    EXPECT_NEAR(all.frames[0].t_s, 1400000273.262142976, 1e-6);
     EXPECT_NEAR(all.frames[3].t_s - all.frames[0].t_s, 0.15, 1e-6);
     EXPECT_EQ(id_of(all.frames[2].grey), 2);
     EXPECT_EQ(find_calibration(dir.string()), std::optional<fs::path>(cam / "sensor.yaml"));
@@ -184,18 +184,18 @@ TEST(FrameSource, TumRgbTxt) {
   const auto dir = testing::temp_dir();
   std::string list = "# color images\n# file: 'x.bag'\n# timestamp filename\n";
   for (int i = 0; i < 3; ++i) {
-    const std::string t = std::to_string(1305031102.175304 + 0.033 * i);
+    const std::string t = std::to_string(1300000102.175304 + 0.033 * i);
     write_image(dir / "rgb" / (t + ".png"), pattern(i));
     list += t + " rgb/" + t + ".png\n";
   }
   write_text(dir / "rgb.txt", list);
-  write_text(dir / "groundtruth.txt", "1305031102.1 0 0 0 0 0 0 1\n");
+  write_text(dir / "groundtruth.txt", "1300000102.1 0 0 0 0 0 0 1\n");
   auto src = open_ok(dir.string());
   ASSERT_TRUE(src);
   EXPECT_EQ(src->kind(), SourceKind::kTum);
   const auto all = read_all(*src);
   ASSERT_EQ(all.frames.size(), 3u);
-  EXPECT_NEAR(all.frames[2].t_s, 1305031102.175304 + 0.066, 1e-6);
+  EXPECT_NEAR(all.frames[2].t_s, 1300000102.175304 + 0.066, 1e-6);
   auto opened = open_input(dir.string(), std::nullopt);
   ASSERT_TRUE(opened.ok());
   ASSERT_TRUE(opened->groundtruth);

@@ -24,17 +24,17 @@ fs::path write_file(const fs::path& p, const std::string& text) {
 TEST(GroundTruth, TumTrajectory) {
   const auto p = write_file(testing::temp_dir() / "gt.txt",
                             "# ground truth trajectory\n# timestamp tx ty tz qx qy qz qw\n"
-                            "1305031102.1758 1.3405 0.6266 1.6575 0.6574 0.6126 -0.2949 -0.3248\n\n"
-                            "1305031102.1858 1.3303 0.6256 1.6464 0.0 0.0 0.0 2.0\n");
+                            "1300000102.1758 1.2405 0.5266 1.5575 0.6474 0.6226 -0.2849 -0.3348\n\n"
+                            "1300000102.1858 1.2303 0.5256 1.5464 0.0 0.0 0.0 2.0\n");
   auto gt = load_tum_trajectory(p);
   ASSERT_TRUE(gt.ok()) << gt.error().message;
   ASSERT_EQ(gt->size(), 2u);
-  EXPECT_DOUBLE_EQ((*gt)[0].t, 1305031102.1758);
-  EXPECT_DOUBLE_EQ((*gt)[0].T_w_c.translation().y(), 0.6266);
+  EXPECT_DOUBLE_EQ((*gt)[0].t, 1300000102.1758);
+  EXPECT_DOUBLE_EQ((*gt)[0].T_w_c.translation().y(), 0.5266);
   const auto& q = (*gt)[0].T_w_c.so3().quaternion();
-  const double n = std::sqrt(0.6574 * 0.6574 + 0.6126 * 0.6126 + 0.2949 * 0.2949 + 0.3248 * 0.3248);
-  EXPECT_NEAR(q.x(), 0.6574 / n, 1e-12);
-  EXPECT_NEAR(q.w(), -0.3248 / n, 1e-12);
+  const double n = std::sqrt(0.6474 * 0.6474 + 0.6226 * 0.6226 + 0.2849 * 0.2849 + 0.3348 * 0.3348);
+  EXPECT_NEAR(q.x(), 0.6474 / n, 1e-12);
+  EXPECT_NEAR(q.w(), -0.3348 / n, 1e-12);
   // A non-unit quaternion is normalised.
   EXPECT_NEAR((*gt)[1].T_w_c.so3().quaternion().w(), 1.0, 1e-12);
 }
@@ -69,7 +69,7 @@ TEST(GroundTruth, EurocMovedToCameraFrame) {
   const SE3 T_b_c(SO3::exp(Vec3(-0.02, 0.01, 1.57)), Vec3(-0.0216, -0.0647, 0.0098));
   const auto& q = T_w_b.so3().quaternion();
   char line[512];
-  std::snprintf(line, sizeof(line), "1403715273262142976,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,0,0,0,0,0,0,0,0,0\n",
+  std::snprintf(line, sizeof(line), "1400000273262142976,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,0,0,0,0,0,0,0,0,0\n",
                 T_w_b.translation().x(), T_w_b.translation().y(), T_w_b.translation().z(), q.w(), q.x(), q.y(), q.z());
   const auto dir = testing::temp_dir();
   const auto p = write_file(dir / "mav0/state_groundtruth_estimate0/data.csv",
@@ -79,7 +79,7 @@ TEST(GroundTruth, EurocMovedToCameraFrame) {
   auto body = load_euroc_groundtruth(p);
   ASSERT_TRUE(body.ok()) << body.error().message;
   ASSERT_EQ(body->size(), 1u);
-  EXPECT_NEAR((*body)[0].t, 1403715273.262142976, 1e-6);
+  EXPECT_NEAR((*body)[0].t, 1400000273.262142976, 1e-6);
   EXPECT_NEAR(((*body)[0].T_w_c.matrix() - T_w_b.matrix()).norm(), 0, 1e-12);
 
   auto cam = load_euroc_groundtruth(p, T_b_c);

@@ -35,7 +35,7 @@ TEST(Sinks, TumWriterRoundTripsThroughTheReaderWhileOpen) {
   ASSERT_TRUE(w.ok()) << w.error().message;
   std::vector<StampedPose> truth;
   for (int i = 0; i < 20; ++i) {
-    const double t = 1305031102.175304 + 0.033 * i;
+    const double t = 1300000102.175304 + 0.033 * i;
     const SE3 T(SO3::exp(Vec3(0.1 * i, -0.05 * i, 0.02)), Vec3(0.01 * i, -1.0 + 0.1 * i, 2.5));
     ASSERT_TRUE((*w)->on_pose(t, T).ok());
     truth.push_back({t, T});
@@ -53,7 +53,7 @@ TEST(Sinks, TumWriterRoundTripsThroughTheReaderWhileOpen) {
   ASSERT_EQ(l.size(), 21u);
   EXPECT_EQ(l[0][0], '#');
   // "%.9f" columns.
-  EXPECT_THAT(l[1], ::testing::MatchesRegex("1305031102\\.17530[0-9]{4}( -?[0-9]+\\.[0-9]{9}){7}"));
+  EXPECT_THAT(l[1], ::testing::MatchesRegex("1300000102\\.17530[0-9]{4}( -?[0-9]+\\.[0-9]{9}){7}"));
 }
 
 TEST(Sinks, OpenErrorsNameTheFile) {
@@ -148,14 +148,14 @@ TEST(Sinks, CsvHeaderRowsAndQuoting) {
   auto w = CsvWriter::open(p, {"frame", "t", "state"});
   ASSERT_TRUE(w.ok());
   ASSERT_TRUE((*w)->write_row({int64_t{0}, 0.125, std::string("ok")}).ok());
-  ASSERT_TRUE((*w)->write_row({int64_t{1}, 1403715273.262142976, std::string("lost, \"badly\"")}).ok());
+  ASSERT_TRUE((*w)->write_row({int64_t{1}, 1400000273.262142976, std::string("lost, \"badly\"")}).ok());
   const auto l = lines_of(p);
   ASSERT_EQ(l.size(), 3u);
   EXPECT_EQ(l[0], "frame,t,state");
   EXPECT_EQ(l[1], "0,0.125,ok");
   const std::string row2 = l[2];
   const auto c1 = row2.find(','), c2 = row2.find(',', c1 + 1);
-  EXPECT_EQ(std::stod(row2.substr(c1 + 1, c2 - c1 - 1)), 1403715273.262142976);  // no digits lost
+  EXPECT_EQ(std::stod(row2.substr(c1 + 1, c2 - c1 - 1)), 1400000273.262142976);  // no digits lost
   EXPECT_EQ(row2.substr(c2 + 1), "\"lost, \"\"badly\"\"\"");
 }
 
