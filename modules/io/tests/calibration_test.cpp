@@ -92,11 +92,11 @@ TEST(Calibration, SequenceYamlNoneAtanEquidistant) {
 }
 
 const char* kEurocSensor = R"(%YAML:1.0
-# General sensor definitions.
+# EuRoC ASL sensor.yaml layout, made-up values.
 sensor_type: camera
-comment: VI-Sensor cam0 (MT9M034)
+comment: test camera
 
-# Sensor extrinsics wrt. the body-frame.
+# Body-to-camera extrinsic.
 T_BS:
   cols: 4
   rows: 4
@@ -105,7 +105,7 @@ T_BS:
          0.0, 0.0, 1.0000004, 0.01,
          0.0, 0.0, 0.0, 1.0]
 
-# Camera specific definitions.
+# Intrinsics.
 rate_hz: 20
 resolution: [752, 480]
 camera_model: pinhole
