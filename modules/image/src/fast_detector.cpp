@@ -88,14 +88,15 @@ bool in_mask(double x, double y, const std::vector<std::array<int, 4>>& mask) {
 void remove_masked(LevelCorners& corners, int level, const std::vector<std::array<int, 4>>& mask) {
   if (mask.empty() || corners.empty()) return;
   const double scale = std::ldexp(1.0, level);
-  auto masked = [&](const Corner& c) { return in_mask((c.x + 0.5) * scale - 0.5, (c.y + 0.5) * scale - 0.5, mask); };
-  const auto all = corners.corners();
-  if (std::none_of(all.begin(), all.end(), masked)) return;
+  // One pass; the kept corners stay in (y, x) order, so the row index is rebuilt without a sort.
   std::vector<Corner> kept;
-  kept.reserve(all.size());
-  for (const Corner& c : all)
-    if (!masked(c)) kept.push_back(c);
-  corners.assign(std::move(kept), corners.height());
+  kept.reserve(corners.size());
+  for (const Corner& c : corners.corners())
+    if (!in_mask((c.x + 0.5) * scale - 0.5, (c.y + 0.5) * scale - 0.5, mask)) kept.push_back(c);
+  if (kept.size() == corners.size()) return;
+  corners.reset(corners.height());
+  for (const Corner& c : kept) corners.push_back(c);
+  corners.finish_rows();
 }
 
 LevelCounts FastDetector::detect(const ImagePyramid& pyramid, FrameCorners& out, bool is_keyframe_candidate) {

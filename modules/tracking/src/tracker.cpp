@@ -578,12 +578,13 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   r.measurements = a.measurements;
 
   if (want_keyframe(*snap, *frame, a)) {
-    make_candidates(*frame, !low_contrast(*frame) && static_cast<int>(a.measurements.size()) < config_.weak_candidates_below_measurements);
+    const bool normal_contrast = !low_contrast(*frame);
+    make_candidates(*frame, normal_contrast && static_cast<int>(a.measurements.size()) < config_.weak_candidates_below_measurements);
     map::KeyFrameProposal kp;
     kp.features = frame;
     kp.T_c_w = a.T_c_w;
     kp.measurements = std::move(a.measurements);
-    kp.normal_contrast = !low_contrast(*frame);
+    kp.normal_contrast = normal_contrast;
     if (inbox_.submit_keyframe(std::move(kp))) {
       r.keyframe_proposed = true;
       last_keyframe_frame_ = frame_index_;
