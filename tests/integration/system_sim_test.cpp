@@ -177,8 +177,9 @@ TEST(SystemSim, SurveyFlightInitialisesEarlyAndTracksAccurately) {
 // on the spot into the side corridor and on along it. The turn gives no baseline; the keyframes
 // taken as the view turns (tracker.keyframe_turn_deg) carry the map into the side corridor, with
 // points of low parallax (mapper.uncertain_min_parallax_deg) whose depth uncertainty the pose
-// update weighs. Measured (the CLI, seeds 1-6): 704-705 of 706 frames, one map, 0.18-0.21 %;
-// session 13 (neither): 706 frames, 0.14-0.19 %; without
+// update weighs. Measured (the CLI, seeds 1-6): 706 of 706 frames, one map, 0.16-0.35 %
+// (session 15, before the coarse pose was compared with the prediction: 704-705 frames,
+// 0.18-0.21 %); session 13 (neither): 706 frames, 0.14-0.19 %; without
 // the turn keyframes 683 frames, 2.0 % (lost in the turn, then DODGY on ~20 points along the side
 // corridor with no keyframe).
 TEST(SystemSim, KeyframesTakenWhileTurningCarryTheMapRoundTheHallwayCorner) {
@@ -188,7 +189,7 @@ TEST(SystemSim, KeyframesTakenWhileTurningCarryTheMapRoundTheHallwayCorner) {
 // The whole atrium corner approach: it ends hovering 0.45 m from a bare wall whose keyframes have
 // 0-27 corners above PTAM's Shi-Tomasi floor at level 0. Those keyframes (few points measured)
 // get weak candidates too (fast.candidate_min_count, tracker.weak_candidates_below_measurements).
-// Measured: 647 of 647 frames, ATE 0.35 % of the path (tracker seeds 2, 3: 0.29, 0.26 %); without
+// Measured: 647 of 647 frames, ATE 0.20 % of the path (tracker seeds 2, 3: 0.28, 0.16 %); without
 // them 546 frames, 2.3 % (lost at the wall, then a new map).
 TEST(SystemSim, WeakCandidatesCarryTheMapUpToTheBareWallOfTheAtriumCorner) {
   expect_whole_flight_on_one_map("atrium", "corner-approach", 647);
@@ -200,11 +201,23 @@ TEST(SystemSim, WeakCandidatesCarryTheMapUpToTheBareWallOfTheAtriumCorner) {
 // (tracker.consistent_min_inliers) and the coarse stage, whose levels do not see the map, is
 // skipped at that slow speed (coarse_min_previous_ratio); where the coarse stage still runs, the
 // fine stage from the motion model's prediction keeps the frames its pose loses
-// (retry_without_coarse). Tracker seed 3: 584 of 584 frames with a pose, ATE 0.20 % of the path.
+// (retry_without_coarse). Tracker seed 3: 584 of 584 frames with a pose, ATE 0.25 % of the path.
 // Without the consistency rule 551 frames (lost in the turn, a second map), 2.4 %; without the
 // coarse skip 510 (481 tracked, lost for 2.4 s), 0.85 %; without the retry 546, 11.3 %.
 TEST(SystemSim, ConsistentMatchesAndNoBlindCoarseStageCarryTheChairApproachThroughItsTurn) {
   expect_whole_flight_on_one_map("meeting-room", "approach-chairs", 584, 3);
+}
+
+// The whole atrium pillars pass ends with a yaw on the spot past the pillars. That yaw runs the
+// coarse stage on every frame, and on some its pose, from a few dozen coarse-level matches, is
+// wrong by 1-1.6 degrees and still GOOD (102 inliers where the prediction finds 142); the fine
+// stage from it cannot undo that with its 5 px radius, and the next keyframes keep the error.
+// The fine stage from the prediction runs too and its pose is kept when more of its matches fit
+// (tracker.coarse_compare_prediction). Measured (the CLI, tracker seeds 1-12): 754 of 754 frames,
+// 0.11-0.16 %; without the comparison seed 4 (this test) moved 0.5 m in the yaw, 1.17 %, and
+// seeds 1-12 met the target on 9.
+TEST(SystemSim, ThePredictionOverrulesAWrongCoarsePoseInThePillarsPassFinalYaw) {
+  expect_whole_flight_on_one_map("atrium", "pillars-pass", 754, 4);
 }
 
 // The whole desk pass: a 90-degree turn on the spot towards the desks leaves the map with no
@@ -213,11 +226,14 @@ TEST(SystemSim, ConsistentMatchesAndNoBlindCoarseStageCarryTheChairApproachThrou
 // points in the new first view. Measured (tracker seed 1): 583 frames tracked (the CLI poses 634,
 // with the new map's initialisation frames), 2 maps, ATE 2.25 % of the path (the CLI, seeds 2, 3:
 // 1.2, 2.5 %); with the thumbnail rotation and the two views' depths 16.6 % (12.4, 13.6 %).
-// Without the points' depth uncertainty (session 13's default), where the join decides the ATE.
+// Without the points' depth uncertainty and the coarse pose's comparison with the prediction
+// (session 13's defaults; with either the map holds through the turn), where the join decides
+// the ATE.
 TEST(SystemSim, TheNewMapAfterTheTurnToTheDesksJoinsTheOldOneInItsScene) {
   const auto seq = simulated("pass-desks", 667, {}, sim::LightMode::kNormal, "meeting-room");
   auto cfg = deterministic_config();
   cfg.mapper.point_depth_sigma_px = 0.0;
+  cfg.tracker.coarse_compare_prediction = false;
   const auto r = run_system(seq, cfg);
   ASSERT_EQ(r.frames, 667);
   EXPECT_EQ(r.maps, 2);
@@ -227,8 +243,8 @@ TEST(SystemSim, TheNewMapAfterTheTurnToTheDesksJoinsTheOldOneInItsScene) {
 // The same pass by default: the points' depth uncertainty in the pose update
 // (mapper.point_depth_sigma_px): the turn's points, triangulated from the lever arm's centimetres,
 // no longer pull the camera's position, and the map holds through the turn. Measured (the CLI,
-// tracker seeds 1-6): 667 of 667 frames in one map at 0.10-0.45 % on five seeds; seed 6 is lost
-// in the turn (633 frames, 2 maps, 0.81 %).
+// tracker seeds 1-12): 666-667 of 667 frames in one map at 0.09-0.20 % on eleven seeds; seed 10 is
+// lost in the turn (633 frames, 2 maps, 1.81 %).
 TEST(SystemSim, WithTheDepthUncertaintyTheDeskPassKeepsOneMapThroughTheTurn) {
   expect_two_of_three_seeds_on_one_map("meeting-room", "pass-desks", 667);
 }

@@ -145,6 +145,8 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("lost_ratio", c.lost_ratio);
   v("min_coarse_attempted", c.min_coarse_attempted);
   v("retry_without_coarse", c.retry_without_coarse);
+  v("coarse_compare_prediction", c.coarse_compare_prediction);
+  v("coarse_compare_max_interval_s", c.coarse_compare_max_interval_s);
   v("consistent_min_inliers", c.consistent_min_inliers);
   v("consistent_min_fraction", c.consistent_min_fraction);
   v("coarse_min_previous_ratio", c.coarse_min_previous_ratio);

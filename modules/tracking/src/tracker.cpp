@@ -38,6 +38,8 @@ Status TrackerConfig::validate() const {
   if (!(fine_radius_px > 0) || !(coarse_radius_px > 0) || !(fine_radius_after_coarse_px > 0))
     return make_error("", "fine_radius_px", "expected positive search radii");
   if (!(coarse_min_correction_px >= 0)) return make_error("", "coarse_min_correction_px", "expected >= 0");
+  if (!(coarse_compare_max_interval_s >= 0))
+    return make_error("", "coarse_compare_max_interval_s", "expected >= 0 seconds between tracked frames");
   if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
   if (!(dim_max_zmssd_per_energy >= 0)) return make_error("", "dim_max_zmssd_per_energy", "expected >= 0 (0 = off)");
   if (!(good_ratio > lost_ratio && lost_ratio >= 0)) return make_error("", "good_ratio", "expected good_ratio > lost_ratio >= 0");
@@ -334,15 +336,24 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     return best;
   };
   Attempt fine = fine_stage(a, fine_radius);
-  if (fine.coarse && fine.quality != TrackingStatus::kGood && config_.retry_without_coarse && !low_contrast(f)) {
-    // The coarse pose rests on few matches of the coarse levels; when the fine stage from it is
-    // not GOOD, the fine stage from the prediction (full radius) may be (braking close to an
-    // obstacle: the coarse levels find 2 of 27 points).
+  if (!fine.coarse) return fine;
+  // The coarse pose rests on few matches of the coarse levels. When the fine stage from it is not
+  // GOOD, the fine stage from the prediction (full radius) may be (braking close to an obstacle:
+  // the coarse levels find 2 of 27 points; retry_without_coarse). When it is GOOD it may still be
+  // wrong (a yaw past repetitive pillars: 1.6 degrees off on 102 inliers, where the prediction
+  // finds 142): the prediction's pose is kept when it is GOOD too and more of its matches fit
+  // within keyframe_measurement_max_error (coarse_compare_prediction).
+  const bool good = fine.quality == TrackingStatus::kGood;
+  const bool video_rate = pose_t_ && f.t - *pose_t_ <= config_.coarse_compare_max_interval_s;
+  if (good ? config_.coarse_compare_prediction && !after_recovery && video_rate
+           : config_.retry_without_coarse && !low_contrast(f)) {
     Attempt plain;
     plain.T_c_w = T_pred;
     predict_all(T_pred);
     Attempt other = fine_stage(plain, config_.fine_radius_px);
-    if (rank(other.quality) > rank(fine.quality)) fine = std::move(other);
+    const bool better = good ? other.quality == TrackingStatus::kGood && other.measurements.size() > fine.measurements.size()
+                             : rank(other.quality) > rank(fine.quality);
+    if (better) fine = std::move(other);
   }
   return fine;
 }

@@ -103,6 +103,16 @@ struct TrackerConfig {
   /// Not on low-contrast frames (energy_gate_min_fast_threshold): there it cost the dim pillars
   /// pass 654 -> 431 frames.
   bool retry_without_coarse = true;
+  /// When the fine stage from the coarse pose is GOOD, the fine stage from the prediction runs too
+  /// and its pose is kept when it is GOOD and more of its matches fit (keyframe_measurement_max_error):
+  /// a coarse pose from few coarse-level matches can be wrong and still GOOD. Only at video rate
+  /// (coarse_compare_max_interval_s since the last tracked frame): at the drone clips' 5-6.4 Hz the
+  /// constant-velocity prediction is a weak guess and the coarse stage is what PTAM made it for.
+  /// Measured (README, session 16): simulated flights meeting the target on 83 of 84 runs over
+  /// tracker seeds 1-12 (72 without); on the office clip at every rate it cost frames (>= 120 on
+  /// 6 of 12 seeds, 11 without).
+  bool coarse_compare_prediction = true;
+  double coarse_compare_max_interval_s = 1.0 / 15.0;
   /// A keyframe that measured fewer map points than this gets weak mapper candidates too
   /// (fast.candidate_min_count): it is the one that needs new points. The busy views keep PTAM's
   /// rule (simulated hallway corridor with weak candidates in every keyframe: 644-700 of 706
