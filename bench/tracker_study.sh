@@ -18,7 +18,9 @@
 # away are left out of the pose unless the frame is not GOOD without them); rotation
 # (`tracker.rotation_estimator: true`: PTAM's small-blurry-image rotation prediction);
 # no-depth-uncertainty (`mapper.point_depth_sigma_px: 0`: every map point exact in the pose update and
-# PTAM's parallax minimum for every keyframe's new points, session 13's default).
+# PTAM's parallax minimum for every keyframe's new points, session 13's default); no-coarse-compare
+# (`tracker.coarse_compare_prediction: false`: a GOOD coarse pose is kept without trying the
+# prediction, session 15's default).
 # CONFIGS="..." runs a subset. SEEDS="1 2 3 4 5 6" runs more seeds (default "1 2 3"). Each with
 # `tracker.seed` from SEEDS,
 # `aeroptam run --deterministic`, then
@@ -55,6 +57,10 @@ done
 
 # CONFIGS (space-separated) runs a subset, e.g. CONFIGS="default no-gate".
 read -r -a configs <<< "${CONFIGS:-default no-gate no-new-map drop-diverged rotation}"
+known="default no-gate no-dim-gate no-new-map drop-diverged rotation no-coarse-compare no-depth-uncertainty"
+for c in "${configs[@]}"; do
+  [[ " $known " == *" $c "* ]] || { echo "tracker_study: CONFIGS: unknown configuration '$c', expected some of: $known" >&2; exit 1; }
+done
 read -r -a seeds <<< "${SEEDS:-1 2 3}"
 (( ${#seeds[@]} > 0 )) || { echo "tracker_study: SEEDS is empty, expected seeds such as \"1 2 3\"" >&2; exit 1; }
 for seed in "${seeds[@]}"; do
@@ -74,6 +80,7 @@ for c in "${configs[@]}"; do
       [[ $c == no-new-map ]] && echo "  new_map_after_lost_s: 0"
       [[ $c == drop-diverged ]] && echo "  drop_diverged: true"
       [[ $c == rotation ]] && echo "  rotation_estimator: true"
+      [[ $c == no-coarse-compare ]] && echo "  coarse_compare_prediction: false"
       [[ $c == no-depth-uncertainty ]] && printf "mapper:\n  point_depth_sigma_px: 0\n"
     } > "$out/${c}_s$seed.yaml"
   done

@@ -13,16 +13,21 @@
 // tracked = fraction of frames with a pose; tracked_median_ms / tracked_p95_ms over the frames
 // with a pose only, init_median_ms over the frames before the map exists (initialising: the
 // KLT trails and two-view attempts, a different cost).
+// AEROPTAM_BENCH_CONFIG=FILE.yaml times a configuration other than the default (the format of
+// `aeroptam run --config`; `deterministic` is always off here).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <string>
 
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/sim/sequence.hpp"
+#include "aeroptam/system/config_yaml.hpp"
 #include "aeroptam/system/system.hpp"
 
 namespace {
@@ -67,6 +72,21 @@ fs::path render_survey(int w, int h) {
   return dir;
 }
 
+// The default configuration, or AEROPTAM_BENCH_CONFIG's (a bad file ends the bench with its error).
+const system::SystemConfig& bench_config() {
+  static const system::SystemConfig cfg = [] {
+    const char* path = std::getenv("AEROPTAM_BENCH_CONFIG");
+    if (path == nullptr || *path == '\0') return system::SystemConfig{};
+    auto c = system::load_system_config(path);
+    if (!c.ok()) {
+      std::fprintf(stderr, "AEROPTAM_BENCH_CONFIG: %s\n", c.error().message.c_str());
+      std::exit(2);
+    }
+    return *c;
+  }();
+  return cfg;
+}
+
 void run(benchmark::State& state, const Loaded& seq) {
   if (!seq.error.empty() || seq.frames.empty()) {
     state.SkipWithError(seq.error.empty() ? "no frames" : seq.error.c_str());
@@ -75,7 +95,7 @@ void run(benchmark::State& state, const Loaded& seq) {
   std::vector<double> ms, ms_tracked, ms_init;
   int tracked = 0, frames = 0;
   for (auto _ : state) {
-    system::SystemConfig cfg;
+    system::SystemConfig cfg = bench_config();
     cfg.deterministic = false;
     auto sys = system::System::create(seq.camera, cfg);
     double total = 0;
