@@ -57,6 +57,7 @@ done
 
 # CONFIGS (space-separated) runs a subset, e.g. CONFIGS="default no-gate".
 read -r -a configs <<< "${CONFIGS:-default no-gate no-new-map drop-diverged rotation}"
+(( ${#configs[@]} > 0 )) || { echo "tracker_study: CONFIGS is empty, expected configurations such as \"default\"" >&2; exit 1; }
 known="default no-gate no-dim-gate no-new-map drop-diverged rotation no-coarse-compare no-depth-uncertainty"
 for c in "${configs[@]}"; do
   [[ " $known " == *" $c "* ]] || { echo "tracker_study: CONFIGS: unknown configuration '$c', expected some of: $known" >&2; exit 1; }

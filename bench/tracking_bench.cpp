@@ -88,6 +88,7 @@ const system::SystemConfig& bench_config() {
 }
 
 void run(benchmark::State& state, const Loaded& seq) {
+  const system::SystemConfig& base = bench_config();  // a bad file ends the bench here
   if (!seq.error.empty() || seq.frames.empty()) {
     state.SkipWithError(seq.error.empty() ? "no frames" : seq.error.c_str());
     return;
@@ -95,7 +96,7 @@ void run(benchmark::State& state, const Loaded& seq) {
   std::vector<double> ms, ms_tracked, ms_init;
   int tracked = 0, frames = 0;
   for (auto _ : state) {
-    system::SystemConfig cfg = bench_config();
+    system::SystemConfig cfg = base;
     cfg.deterministic = false;
     auto sys = system::System::create(seq.camera, cfg);
     double total = 0;

@@ -105,14 +105,15 @@ struct TrackerConfig {
   bool retry_without_coarse = true;
   /// When the fine stage from the coarse pose is GOOD, the fine stage from the prediction runs too
   /// and its pose is kept when it is GOOD and more of its matches fit (keyframe_measurement_max_error):
-  /// a coarse pose from few coarse-level matches can be wrong and still GOOD. Only at video rate
-  /// (coarse_compare_max_interval_s since the last tracked frame): at the drone clips' 5-6.4 Hz the
-  /// constant-velocity prediction is a weak guess and the coarse stage is what PTAM made it for.
-  /// Measured (README, session 16): simulated flights meeting the target on 83 of 84 runs over
-  /// tracker seeds 1-12 (72 without); on the office clip at every rate it cost frames (>= 120 on
-  /// 6 of 12 seeds, 11 without).
+  /// a coarse pose from few coarse-level matches can be wrong and still GOOD. Only at video rate:
+  /// at most coarse_compare_max_interval_s after the last tracked frame (not after a bad frame or
+  /// a relocalisation; 0 = never). At the drone clips' 5-6.4 Hz the constant-velocity prediction
+  /// is a weak guess and the coarse stage is what PTAM made it for. 0.08 s takes 30 Hz with a
+  /// dropped frame and 15 Hz, not TUM fr2's 10 Hz. Measured (README, session 16): simulated
+  /// flights meeting the target on 83 of 84 runs over tracker seeds 1-12 (72 without); on the
+  /// office clip at every rate it cost frames (>= 120 on 6 of 12 seeds, 11 without).
   bool coarse_compare_prediction = true;
-  double coarse_compare_max_interval_s = 1.0 / 15.0;
+  double coarse_compare_max_interval_s = 0.08;
   /// A keyframe that measured fewer map points than this gets weak mapper candidates too
   /// (fast.candidate_min_count): it is the one that needs new points. The busy views keep PTAM's
   /// rule (simulated hallway corridor with weak candidates in every keyframe: 644-700 of 706
