@@ -210,7 +210,7 @@ TEST(SystemSim, ConsistentMatchesAndNoBlindCoarseStageCarryTheChairApproachThrou
 
 // The whole atrium pillars pass ends with a yaw on the spot past the pillars. That yaw runs the
 // coarse stage on every frame, and on some its pose, from a few dozen coarse-level matches, is
-// wrong by 1-1.6 degrees and still GOOD (102 inliers where the prediction finds 142); the fine
+// wrong by 1-1.6 degrees and still GOOD (frame 685: 102 inliers, 154 the frame before); the fine
 // stage from it cannot undo that with its 5 px radius, and the next keyframes keep the error.
 // The fine stage from the prediction runs too and its pose is kept when more of its matches fit
 // (tracker.coarse_compare_prediction). Measured (the CLI, tracker seeds 1-12): 754 of 754 frames,

@@ -340,11 +340,12 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   // The coarse pose rests on few matches of the coarse levels. When the fine stage from it is not
   // GOOD, the fine stage from the prediction (full radius) may be (braking close to an obstacle:
   // the coarse levels find 2 of 27 points; retry_without_coarse). When it is GOOD it may still be
-  // wrong (a yaw past repetitive pillars: 1.6 degrees off on 102 inliers, where the prediction
-  // finds 142): the prediction's pose is kept when it is GOOD too and more of its matches fit
-  // within keyframe_measurement_max_error (coarse_compare_prediction). The prediction searches
-  // with the full radius, the coarse pose with the smaller one after a coarse stage, as each
-  // would alone; that favours the prediction a little, which is what was measured.
+  // wrong (a yaw past repetitive pillars: 1.6 degrees off on 102 inliers; with the comparison
+  // the prediction's fine stage has 142 where the coarse pose's has 113): the prediction's pose
+  // is kept when it is GOOD too and more of its matches fit within keyframe_measurement_max_error
+  // (coarse_compare_prediction). The prediction searches with the full radius, the coarse pose
+  // with the smaller one after a coarse stage, as each would alone; that favours the prediction
+  // a little, which is what was measured.
   const bool good = fine.quality == TrackingStatus::kGood;
   const double since_pose = pose_t_ ? f.t - *pose_t_ : -1.0;  // none after a bad frame or a recovery
   const bool video_rate = since_pose > 0 && since_pose <= config_.coarse_compare_max_interval_s;
