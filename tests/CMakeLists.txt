@@ -18,7 +18,7 @@ endfunction()
 file(GLOB realdata_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/realdata/*_test.cpp)
 if(realdata_tests)
   aeroptam_test(aeroptam_realdata_tests SOURCES ${realdata_tests}
-    DEPS aeroptam::io aeroptam::eval aeroptam::system aeroptam_opencv LABELS "realdata")
+    DEPS aeroptam::io aeroptam::eval aeroptam::system aeroptam_opencv yaml-cpp LABELS "realdata")
 endif()
 
 file(GLOB integration_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)

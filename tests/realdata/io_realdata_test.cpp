@@ -9,6 +9,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "aeroptam/io/calibration.hpp"
 #include "aeroptam/io/frame_source.hpp"
@@ -36,26 +37,36 @@ double first_number(const std::string& line) { return std::stod(line.substr(0, l
 
 struct Expected {
   const char* name;
-  size_t frames;
-  int width, height;
-  double fx, fy, cx, cy;
-  const char* model;
-  double rate_hz;
+  size_t frames;  // the count in the folder's name
   SourceKind kind;
 };
 
-// Values copied from each folder's calib.yaml.
 const Expected kSequences[] = {
-    {"tum_fr1_xyz_37", 37, 640, 480, 517.306408, 516.469215, 318.64304, 255.313989, "radtan", 30, SourceKind::kSequence},
-    {"tum_fr2_desk_20", 20, 640, 480, 520.90862, 521.007327, 325.141442, 249.701764, "radtan", 30, SourceKind::kSequence},
-    {"euroc_v101_micro", 95, 752, 480, 458.654, 457.296, 367.215, 248.375, "radtan", 20, SourceKind::kSequence},
-    {"crazyflie_fpv_hallway_91", 91, 640, 480, 210.24118591854983, 211.4846805698751, 318.51182284207556,
-     252.48457990317036, "radtan", 5, SourceKind::kSequence},
-    {"crazyflie_fpv_office_147", 147, 640, 480, 210.24118591854983, 211.4846805698751, 318.51182284207556,
-     252.48457990317036, "radtan", 6.4, SourceKind::kSequence},
-    {"visp_cube_orbit_852", 852, 640, 480, 547.7367575, 542.0744058, 338.7036994, 234.5083345, "pinhole", 25,
-     SourceKind::kVideo},
+    {"tum_fr1_xyz_37", 37, SourceKind::kSequence},          {"tum_fr2_desk_20", 20, SourceKind::kSequence},
+    {"euroc_v101_micro", 95, SourceKind::kSequence},        {"crazyflie_fpv_hallway_91", 91, SourceKind::kSequence},
+    {"crazyflie_fpv_office_147", 147, SourceKind::kSequence}, {"visp_cube_orbit_852", 852, SourceKind::kVideo},
 };
+
+/// What the folder's calib.yaml says, read with yaml-cpp independently of the io module.
+struct CalibYaml {
+  int width = 0, height = 0;
+  double fx = 0, fy = 0, cx = 0, cy = 0, rate_hz = 0;
+  std::string model;  // our model name: the distortion model, "pinhole" when there is none
+};
+CalibYaml read_calib_yaml(const fs::path& p) {
+  const YAML::Node n = YAML::LoadFile(p.string());
+  CalibYaml c;
+  c.width = n["width"].as<int>();
+  c.height = n["height"].as<int>();
+  c.fx = n["fx"].as<double>();
+  c.fy = n["fy"].as<double>();
+  c.cx = n["cx"].as<double>();
+  c.cy = n["cy"].as<double>();
+  c.rate_hz = n["rate_hz"].as<double>();
+  const std::string d = n["distortion_model"].as<std::string>();
+  c.model = d == "none" ? n["camera_model"].as<std::string>() : d;
+  return c;
+}
 
 class EverySequence : public ::testing::TestWithParam<Expected> {};
 
@@ -69,14 +80,15 @@ TEST_P(EverySequence, ReadsAllFramesCalibrationAndGroundTruth) {
   const Calibration& calib = *opened->calibration;
   EXPECT_EQ(calib.path, (dir / "calib.yaml").string());
   EXPECT_EQ(calib.format, "sequence-yaml");
-  EXPECT_EQ(calib.camera.width(), e.width);
-  EXPECT_EQ(calib.camera.height(), e.height);
-  EXPECT_DOUBLE_EQ(calib.camera.fx(), e.fx);
-  EXPECT_DOUBLE_EQ(calib.camera.fy(), e.fy);
-  EXPECT_DOUBLE_EQ(calib.camera.cx(), e.cx);
-  EXPECT_DOUBLE_EQ(calib.camera.cy(), e.cy);
-  EXPECT_EQ(calib.camera.model_name(), e.model);
-  EXPECT_DOUBLE_EQ(calib.rate_hz, e.rate_hz);
+  const CalibYaml want = read_calib_yaml(dir / "calib.yaml");
+  EXPECT_EQ(calib.camera.width(), want.width);
+  EXPECT_EQ(calib.camera.height(), want.height);
+  EXPECT_DOUBLE_EQ(calib.camera.fx(), want.fx);
+  EXPECT_DOUBLE_EQ(calib.camera.fy(), want.fy);
+  EXPECT_DOUBLE_EQ(calib.camera.cx(), want.cx);
+  EXPECT_DOUBLE_EQ(calib.camera.cy(), want.cy);
+  EXPECT_EQ(calib.camera.model_name(), want.model);
+  EXPECT_DOUBLE_EQ(calib.rate_hz, want.rate_hz);
 
   FrameSource& src = *opened->source;
   EXPECT_EQ(src.kind(), e.kind);
@@ -88,8 +100,8 @@ TEST_P(EverySequence, ReadsAllFramesCalibrationAndGroundTruth) {
     if (!r->has_value()) break;
     const Frame& f = **r;
     ASSERT_EQ(f.grey.type(), CV_8UC1);
-    ASSERT_EQ(f.grey.cols, e.width);
-    ASSERT_EQ(f.grey.rows, e.height);
+    ASSERT_EQ(f.grey.cols, want.width);
+    ASSERT_EQ(f.grey.rows, want.height);
     ASSERT_GT(f.index, last_index);
     last_index = f.index;
     if (!t.empty()) {
@@ -107,10 +119,11 @@ TEST_P(EverySequence, ReadsAllFramesCalibrationAndGroundTruth) {
     EXPECT_DOUBLE_EQ(t.front(), first_number(lines.front()));
     EXPECT_DOUBLE_EQ(t.back(), first_number(lines.back()));
   } else {
-    // visp: 25 Hz container timestamps 0.00 .. 34.04 s (README: exactly 40 ms spacing).
+    // A video: container timestamps from 0 at the calibration's rate, evenly spaced.
+    const double dt = 1.0 / want.rate_hz;
     EXPECT_NEAR(t.front(), 0.0, 1e-9);
-    EXPECT_NEAR(t.back(), 34.04, 1e-6);
-    for (size_t i = 1; i < t.size(); ++i) ASSERT_NEAR(t[i] - t[i - 1], 0.04, 1e-6) << "frame " << i;
+    EXPECT_NEAR(t.back(), dt * static_cast<double>(e.frames - 1), 1e-6);
+    for (size_t i = 1; i < t.size(); ++i) ASSERT_NEAR(t[i] - t[i - 1], dt, 1e-6) << "frame " << i;
   }
 
   const fs::path gt_file = dir / "groundtruth.txt";
@@ -212,15 +225,17 @@ TEST(IoRealData, EurocOriginalsSensorYamlAslLayoutAndBodyGroundTruth) {
   auto calib = load_calibration(dir / "calib.yaml");
   ASSERT_TRUE(calib.ok()) << calib.error().message;
   EXPECT_EQ(sensor->format, "euroc-yaml");
-  EXPECT_EQ(sensor->camera.width(), 752);
-  EXPECT_DOUBLE_EQ(sensor->camera.fx(), 458.654);
-  EXPECT_DOUBLE_EQ(sensor->rate_hz, 20.0);
+  const CalibYaml want = read_calib_yaml(dir / "calib.yaml");
+  EXPECT_EQ(sensor->camera.width(), want.width);
+  EXPECT_DOUBLE_EQ(sensor->camera.fx(), want.fx);
+  EXPECT_DOUBLE_EQ(sensor->rate_hz, want.rate_hz);
   EXPECT_EQ(describe(sensor->camera), describe(calib->camera));
   ASSERT_TRUE(sensor->T_body_cam && calib->T_body_cam);
   EXPECT_NEAR((sensor->T_body_cam->matrix() - calib->T_body_cam->matrix()).norm(), 0, 1e-12);
-  EXPECT_NEAR(sensor->T_body_cam->translation().x(), -0.0216401454975, 1e-12);
-  EXPECT_NEAR(sensor->T_body_cam->translation().y(), -0.064676986768, 1e-12);
-  EXPECT_NEAR(sensor->T_body_cam->translation().z(), 0.00981073058949, 1e-12);
+  // The translation column of calib.yaml's row-major T_body_cam0, read with yaml-cpp.
+  const auto T = YAML::LoadFile((dir / "calib.yaml").string())["T_body_cam0"].as<std::vector<double>>();
+  ASSERT_EQ(T.size(), 16u);
+  for (int r = 0; r < 3; ++r) EXPECT_NEAR(sensor->T_body_cam->translation()[r], T[static_cast<size_t>(4 * r + 3)], 1e-12) << r;
 
   // ASL layout rebuilt from the originals: mav0/cam0/{data.csv, sensor.yaml, data/}.
   const fs::path asl = testing::temp_dir();

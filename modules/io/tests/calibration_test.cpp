@@ -22,7 +22,7 @@ std::filesystem::path write_file(const std::filesystem::path& p, const std::stri
 // Made-up values in the sequence-folder format (not any real camera's).
 const char* kSequenceRadtan = R"(# a comment
 camera_model: pinhole
-width: 752
+width: 720
 height: 480
 fx: 450.5
 fy: 449.25
@@ -44,7 +44,7 @@ TEST(Calibration, SequenceYamlRadtanWithExtrinsic) {
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->format, "sequence-yaml");
   EXPECT_EQ(c->path, p.string());
-  EXPECT_EQ(c->camera.width(), 752);
+  EXPECT_EQ(c->camera.width(), 720);
   EXPECT_EQ(c->camera.height(), 480);
   EXPECT_DOUBLE_EQ(c->camera.fx(), 450.5);
   EXPECT_DOUBLE_EQ(c->camera.fy(), 449.25);
@@ -107,7 +107,7 @@ T_BS:
 
 # Intrinsics.
 rate_hz: 20
-resolution: [752, 480]
+resolution: [720, 480]
 camera_model: pinhole
 intrinsics: [450.5, 449.25, 370.75, 245.5] #fu, fv, cu, cv
 distortion_model: radial-tangential
@@ -118,7 +118,7 @@ TEST(Calibration, EurocSensorYaml) {
   auto c = load_calibration(write_file(testing::temp_dir() / "sensor.yaml", kEurocSensor));
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->format, "euroc-yaml");
-  EXPECT_EQ(c->camera.width(), 752);
+  EXPECT_EQ(c->camera.width(), 720);
   EXPECT_DOUBLE_EQ(c->camera.fx(), 450.5);
   EXPECT_DOUBLE_EQ(c->camera.cy(), 245.5);
   EXPECT_DOUBLE_EQ(c->rate_hz, 20.0);
@@ -259,12 +259,12 @@ TEST(Calibration, BadFilesNameFileLineAndField) {
       {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nT_body_cam: [1, 0, 0]\n", "T_body_cam: expected 16 numbers"},
       {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nT_body_cam: [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
        "T_body_cam: the 3x3 block is not a rotation"},
-      {"resolution: [752, 480]\nintrinsics: [.nan, 457.3, 367.2, 248.4]\n", ":2: intrinsics[0]: expected a finite number"},
-      {"resolution: [752, 480]\nintrinsics: [458.6, 457.3, 367.2]\n", ":2: intrinsics: expected 4 values"},
-      {"resolution: [752, 480]\nintrinsics: [-458.6, 457.3, 367.2, 248.4]\n", "fx: expected a finite positive focal length"},
-      {"resolution: [752, 480]\nintrinsics: [458.6, 457.3, 367.2, 248.4]\ndistortion_model: omni\n",
+      {"resolution: [720, 480]\nintrinsics: [.nan, 449.25, 370.75, 245.5]\n", ":2: intrinsics[0]: expected a finite number"},
+      {"resolution: [720, 480]\nintrinsics: [450.5, 449.25, 370.75]\n", ":2: intrinsics: expected 4 values"},
+      {"resolution: [720, 480]\nintrinsics: [-450.5, 449.25, 370.75, 245.5]\n", "fx: expected a finite positive focal length"},
+      {"resolution: [720, 480]\nintrinsics: [450.5, 449.25, 370.75, 245.5]\ndistortion_model: omni\n",
        ":3: distortion_model: expected radial-tangential"},
-      {"resolution: [752, 480]\nintrinsics: [458.6, 457.3, 367.2, 248.4]\nT_BS:\n  rows: 4\n  cols: 4\n  data: [1, 2]\n",
+      {"resolution: [720, 480]\nintrinsics: [450.5, 449.25, 370.75, 245.5]\nT_BS:\n  rows: 4\n  cols: 4\n  data: [1, 2]\n",
        "T_BS: data has 2 values, expected rows*cols = 16"},
       {"foo: 1\nbar: [1, 2]\n", "unknown calibration format"},
       {"just some text\n", "unknown calibration format"},

@@ -24,17 +24,17 @@ fs::path write_file(const fs::path& p, const std::string& text) {
 TEST(GroundTruth, TumTrajectory) {
   const auto p = write_file(testing::temp_dir() / "gt.txt",
                             "# ground truth trajectory\n# timestamp tx ty tz qx qy qz qw\n"
-                            "1300000102.1758 1.2405 0.5266 1.5575 0.6474 0.6226 -0.2849 -0.3348\n\n"
-                            "1300000102.1858 1.2303 0.5256 1.5464 0.0 0.0 0.0 2.0\n");
+                            "1300000102.1758 1.25 0.52 1.5 0.64 0.62 -0.28 -0.33\n\n"
+                            "1300000102.1858 1.23 0.51 1.49 0.0 0.0 0.0 2.0\n");
   auto gt = load_tum_trajectory(p);
   ASSERT_TRUE(gt.ok()) << gt.error().message;
   ASSERT_EQ(gt->size(), 2u);
   EXPECT_DOUBLE_EQ((*gt)[0].t, 1300000102.1758);
-  EXPECT_DOUBLE_EQ((*gt)[0].T_w_c.translation().y(), 0.5266);
+  EXPECT_DOUBLE_EQ((*gt)[0].T_w_c.translation().y(), 0.52);
   const auto& q = (*gt)[0].T_w_c.so3().quaternion();
-  const double n = std::sqrt(0.6474 * 0.6474 + 0.6226 * 0.6226 + 0.2849 * 0.2849 + 0.3348 * 0.3348);
-  EXPECT_NEAR(q.x(), 0.6474 / n, 1e-12);
-  EXPECT_NEAR(q.w(), -0.3348 / n, 1e-12);
+  const double n = std::sqrt(0.64 * 0.64 + 0.62 * 0.62 + 0.28 * 0.28 + 0.33 * 0.33);
+  EXPECT_NEAR(q.x(), 0.64 / n, 1e-12);
+  EXPECT_NEAR(q.w(), -0.33 / n, 1e-12);
   // A non-unit quaternion is normalised.
   EXPECT_NEAR((*gt)[1].T_w_c.so3().quaternion().w(), 1.0, 1e-12);
 }
@@ -65,8 +65,8 @@ TEST(GroundTruth, TumErrorsNameTheLine) {
 }
 
 TEST(GroundTruth, EurocMovedToCameraFrame) {
-  const SE3 T_w_b(SO3::exp(Vec3(0.1, 0.2, -0.3)), Vec3(0.8787, 2.1423, 0.9472));
-  const SE3 T_b_c(SO3::exp(Vec3(-0.02, 0.01, 1.57)), Vec3(-0.0216, -0.0647, 0.0098));
+  const SE3 T_w_b(SO3::exp(Vec3(0.1, 0.2, -0.3)), Vec3(1.25, -0.4, 0.8));
+  const SE3 T_b_c(SO3::exp(Vec3(-0.02, 0.01, 1.57)), Vec3(0.03, -0.05, 0.012));
   const auto& q = T_w_b.so3().quaternion();
   char line[512];
   std::snprintf(line, sizeof(line), "1400000273262142976,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,0,0,0,0,0,0,0,0,0\n",

@@ -77,7 +77,7 @@ Result<Calibration> load_calibration(const std::filesystem::path& path,
 Status save_calib_yaml(const std::filesystem::path& path, const Calibration& calib,
                        const std::string& notes = "");
 
-/// One line for a human: "radtan 752x480 fx=458.654 fy=457.296 cx=367.215 cy=248.375 k=[...]".
+/// One line for a human: "radtan 720x480 fx=450.5 fy=449.25 cx=370.75 cy=245.5 k=[...]".
 std::string describe(const Camera& camera);
 
 }  // namespace aeroptam::io
