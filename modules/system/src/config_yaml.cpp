@@ -327,16 +327,11 @@ struct Writer {
   template <class T>
   void operator()(const std::string& key, T& field) {
     if constexpr (std::is_same_v<T, std::array<int, 4>>) {
-      out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
-      for (int x : field) out << x;
-      out << YAML::EndSeq;
+      out << YAML::Key << key << YAML::Value;
+      flow_ints(field);
     } else if constexpr (std::is_same_v<T, std::vector<std::array<int, 4>>>) {
       out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
-      for (const auto& r : field) {
-        out << YAML::Flow << YAML::BeginSeq;
-        for (int x : r) out << x;
-        out << YAML::EndSeq;
-      }
+      for (const auto& r : field) flow_ints(r);
       out << YAML::EndSeq;
     } else {
       out << YAML::Key << key << YAML::Value << field;
@@ -345,6 +340,12 @@ struct Writer {
   template <class T, class Parse, class Print>
   void named(const std::string& key, T& field, Parse&&, Print&& print) {
     out << YAML::Key << key << YAML::Value << print(field);
+  }
+  // [a, b, c, d] on one line (yaml-cpp has no emitter for std::array).
+  void flow_ints(const std::array<int, 4>& r) {
+    out << YAML::Flow << YAML::BeginSeq;
+    for (int x : r) out << x;
+    out << YAML::EndSeq;
   }
   template <class F>
   void section(const std::string& key, F&& f) {

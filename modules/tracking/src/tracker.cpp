@@ -206,6 +206,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
     map::PredictedPoint pred;
   };
   std::vector<Cand> cands;
+  std::vector<Cand> cands_of_prediction;  // kept when a coarse pose replaces the prediction's cands
   auto predict_all = [&](const SE3& T) {
     cands.clear();
     for (size_t i = 0; i < snap.points.size(); ++i) {
@@ -261,6 +262,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
           a.T_c_w = upd.T_c_w;
           a.coarse = true;
           fine_radius = config_.fine_radius_after_coarse_px;
+          cands_of_prediction = std::move(cands);
           predict_all(a.T_c_w);
         }
       }
@@ -353,7 +355,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
            : config_.retry_without_coarse && !low_contrast(f)) {
     Attempt plain;
     plain.T_c_w = T_pred;
-    predict_all(T_pred);
+    cands = std::move(cands_of_prediction);  // fine.coarse: predicted from T_pred before the coarse stage
     Attempt other = fine_stage(plain, config_.fine_radius_px);
     const bool better = good ? other.quality == TrackingStatus::kGood && other.measurements.size() > fine.measurements.size()
                              : rank(other.quality) > rank(fine.quality);
