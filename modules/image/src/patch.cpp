@@ -133,20 +133,32 @@ std::optional<PatchMatch> search_positions(const Template8& t, const cv::Mat& im
   return std::nullopt;
 }
 
-std::optional<PatchMatch> search_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
-                                           const Vec2& centre, double radius, int max_score) {
-  AEROPTAM_CHECK(image.type() == CV_8UC1, "search_in_circle needs a CV_8UC1 image");
+std::optional<PatchMatch> best_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
+                                         const Vec2& centre, double radius, const CircleSearch& how) {
+  AEROPTAM_CHECK(image.type() == CV_8UC1, "best_in_circle needs a CV_8UC1 image");
   const PreparedTemplate p = prepare(t);
   const std::size_t stride = image.step[0];
   const cv::Size size = image.size();
-  PatchMatch best{Corner{}, std::numeric_limits<int>::max()};
+  const SearchCircle skip(how.skip_centre, how.skip_radius);
+  PatchMatch best{Corner{}, how.bound};
+  bool any = false;
   corners.for_each_in_circle(centre, radius, [&](const Corner& c) {
-    if (!patch_fits(size, c.x, c.y)) return;
+    if (!patch_fits(size, c.x, c.y) || skip.contains(c)) return;
     const int s = zmssd_kernel(p, patch_top_left(image, c.x, c.y), stride);
-    if (s < best.score) best = {c, s};
+    if (s < best.score) {
+      best = {c, s};
+      any = true;
+    }
   });
-  if (best.score < max_score) return best;
-  return std::nullopt;
+  if (!any) return std::nullopt;
+  return best;
+}
+
+std::optional<PatchMatch> search_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
+                                           const Vec2& centre, double radius, int max_score) {
+  CircleSearch how;
+  how.bound = max_score;
+  return best_in_circle(t, image, corners, centre, radius, how);
 }
 
 }  // namespace aeroptam::image

@@ -1,5 +1,7 @@
 #include "aeroptam/image/patch.hpp"
 
+#include <algorithm>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -122,6 +124,57 @@ TEST(Zmssd, SearchFindsAPlantedPatchAmongDistractors) {
   // Acceptance is strict: a maximum equal to the best score rejects it.
   EXPECT_FALSE(search_in_circle(t, target, lc, Vec2(85.3, 63.8), 30.0, m->score).has_value());
   EXPECT_TRUE(search_in_circle(t, target, lc, Vec2(85.3, 63.8), 30.0, m->score + 1).has_value());
+}
+
+TEST(SearchInCircle, ASecondSearchThatSkipsTheFirstCircleGivesTheFullSearchsAnswer) {
+  // best_in_circle over the new circle minus the old one, combined with the old circle's best when
+  // that lies in the new circle (map::find_point's reuse), equals a full search of the new circle:
+  // same corner, same score, ties to the corner first in row order. A texture repeating every 4
+  // pixels makes ties common.
+  const cv::Mat tile = testing::random_image(4, 4, 3);
+  cv::Mat im(96, 96, CV_8UC1);
+  for (int y = 0; y < im.rows; ++y)
+    for (int x = 0; x < im.cols; ++x) im.at<std::uint8_t>(y, x) = tile.at<std::uint8_t>(y % 4, x % 4);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> u(4, 91);
+  std::vector<Corner> corners;
+  for (int i = 0; i < 1500; ++i) corners.push_back({u(rng), u(rng)});
+  std::sort(corners.begin(), corners.end(), [](const Corner& a, const Corner& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });
+  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+  LevelCorners lc;
+  lc.assign(corners, im.rows);
+  std::uniform_real_distribution<double> uc(10.0, 86.0);
+  std::uniform_real_distribution<double> ud(-6.0, 6.0);
+  int combined = 0;
+  int ties = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Template8 t = *make_template_no_warp(im, {u(rng) % 80 + 8, u(rng) % 80 + 8});
+    const Vec2 first(uc(rng), uc(rng));
+    const Vec2 second = first + Vec2(ud(rng), ud(rng));
+    const double r1 = 3.0 + trial % 4;
+    const double r2 = 2.0 * r1;
+    CircleSearch bounded;
+    bounded.bound = trial % 2 == 0 ? std::numeric_limits<int>::max() : 40000;
+    const auto full = best_in_circle(t, im, lc, second, r2, bounded);
+    const auto old = best_in_circle(t, im, lc, first, r1, bounded);
+    if (old && !SearchCircle(second, r2).contains(old->pos)) continue;
+    CircleSearch rest = bounded;
+    rest.skip_centre = first;
+    rest.skip_radius = r1;
+    if (old) rest.bound = old->score + 1;
+    auto got = best_in_circle(t, im, lc, second, r2, rest);
+    if (old && (!got || better_match(*old, *got))) got = old;
+    ASSERT_EQ(full.has_value(), got.has_value()) << trial;
+    if (!full) continue;
+    EXPECT_EQ(full->pos, got->pos) << trial;
+    EXPECT_EQ(full->score, got->score) << trial;
+    ++combined;
+    int same_score = 0;
+    lc.for_each_in_circle(second, r2, [&](const Corner& c) { same_score += zmssd_at(t, im, c.x, c.y) == full->score ? 1 : 0; });
+    ties += same_score > 1 ? 1 : 0;
+  }
+  EXPECT_GT(combined, 100);
+  EXPECT_GT(ties, 50);  // the tie rule is exercised
 }
 
 }  // namespace

@@ -24,6 +24,44 @@ struct Corner {
   friend bool operator==(const Corner&, const Corner&) = default;
 };
 
+/// The corners LevelCorners::for_each_in_circle visits: rows ceil(cy - r) .. floor(cy + r),
+/// columns ceil(cx - r) .. floor(cx + r), and (x - cx)^2 + (y - cy)^2 <= r^2 in doubles. Set up
+/// once for the many corners of a search (no rounding call per corner).
+class SearchCircle {
+ public:
+  /// A negative radius contains nothing.
+  SearchCircle(const Vec2& centre, double radius)
+      : cx_(centre.x()), cy_(centre.y()), r2_(radius * radius), empty_(radius < 0.0) {
+    if (empty_) return;
+    y0_ = static_cast<int>(std::ceil(cy_ - radius));
+    y1_ = static_cast<int>(std::floor(cy_ + radius));
+    x0_ = static_cast<int>(std::ceil(cx_ - radius));
+    x1_ = static_cast<int>(std::floor(cx_ + radius));
+  }
+  bool empty() const { return empty_; }
+  int y0() const { return y0_; }
+  int y1() const { return y1_; }
+  int x0() const { return x0_; }
+  int x1() const { return x1_; }
+  /// The circle test of a corner in row y (dy2 = row_dy2(y)) and column range.
+  double row_dy2(int y) const {
+    const double dy = y - cy_;
+    return dy * dy;
+  }
+  bool in_row(int x, double dy2) const {
+    const double dx = x - cx_;
+    return dx * dx + dy2 <= r2_;
+  }
+  bool contains(const Corner& c) const {
+    return !empty_ && c.y >= y0_ && c.y <= y1_ && c.x >= x0_ && c.x <= x1_ && in_row(c.x, row_dy2(c.y));
+  }
+
+ private:
+  double cx_, cy_, r2_;
+  bool empty_;
+  int y0_ = 0, y1_ = -1, x0_ = 0, x1_ = -1;
+};
+
 /// Corners of one pyramid level, sorted by (y, x), with the index of the first corner of every
 /// row: corners of row y are corners()[row_begin(y) .. row_begin(y+1)). Value type; not
 /// synchronised (build on one thread, then share const).
@@ -71,24 +109,23 @@ class LevelCorners {
   /// binary search per row cost more than the patch comparisons on real images).
   template <class F>
   void for_each_in_circle(const Vec2& centre, double radius, F&& f) const {
-    if (radius < 0.0 || corners_.empty()) return;
-    const double r2 = radius * radius;
-    const int y0 = std::max(static_cast<int>(std::ceil(centre.y() - radius)), 0);
-    const int y1 = std::min(static_cast<int>(std::floor(centre.y() + radius)), height_ - 1);
-    const double x0 = centre.x() - radius;
-    const double x1 = centre.x() + radius;
+    const SearchCircle circle(centre, radius);
+    if (circle.empty() || corners_.empty()) return;
+    const int y0 = std::max(circle.y0(), 0);
+    const int y1 = std::min(circle.y1(), height_ - 1);
+    const int x0 = circle.x0();
+    const int x1 = circle.x1();
     // Corners of a row in blocks before `block` have x < block * kBlockWidth <= x0.
-    const int block = x0 > 0.0 ? std::min(static_cast<int>(x0) / kBlockWidth, blocks_) : 0;
+    const int block = x0 > 0 ? std::min(x0 / kBlockWidth, blocks_) : 0;
     const Corner* data = corners_.data();
     for (int y = y0; y <= y1; ++y) {
       const auto row = static_cast<std::size_t>(y);
+      const double dy2 = circle.row_dy2(y);
       const Corner* end = data + row_begin_[row + 1];
       const Corner* c = data + row_begin_[row] + block_begin_[row * static_cast<std::size_t>(blocks_ + 1) + block];
       while (c != end && c->x < x0) ++c;
       for (; c != end && c->x <= x1; ++c) {
-        const double dx = c->x - centre.x();
-        const double dy = c->y - centre.y();
-        if (dx * dx + dy * dy <= r2) f(*c);
+        if (circle.in_row(c->x, dy2)) f(*c);
       }
     }
   }

@@ -16,6 +16,7 @@
 // PTAM accepts a match when the score is below 500 per pixel, i.e. 32000.
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 
@@ -79,5 +80,27 @@ std::optional<PatchMatch> search_positions(const Template8& t, const cv::Mat& im
 /// Only the rows of the circle are visited; no allocation.
 std::optional<PatchMatch> search_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
                                            const Vec2& centre, double radius, int max_score = kDefaultMaxZmssd);
+
+/// The order of search_in_circle's choice: the lower score, on a tie the corner first in (y, x)
+/// order (the one a search visits first).
+inline bool better_match(const PatchMatch& a, const PatchMatch& b) {
+  if (a.score != b.score) return a.score < b.score;
+  return a.pos.y != b.pos.y ? a.pos.y < b.pos.y : a.pos.x < b.pos.x;
+}
+
+/// Options of best_in_circle.
+struct CircleSearch {
+  /// Corners within skip_radius of skip_centre are not scored (a circle already searched with the
+  /// same template); skip_radius < 0 skips none.
+  Vec2 skip_centre = Vec2::Zero();
+  double skip_radius = -1.0;
+  /// Only scores strictly below this are of interest.
+  int bound = std::numeric_limits<int>::max();
+};
+
+/// The best corner within `radius` of `centre` scoring below `how.bound` (nullopt: none), ties to
+/// the corner first in (y, x) order. search_in_circle is this with no skip and bound max_score.
+std::optional<PatchMatch> best_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
+                                         const Vec2& centre, double radius, const CircleSearch& how = {});
 
 }  // namespace aeroptam::image
