@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <tuple>
 
 #include <Eigen/Cholesky>
 
@@ -21,6 +22,7 @@ Status SubPixConfig::validate() const {
 namespace {
 constexpr int kInner = kPatchSize - 2;  // 6x6 inner pixels with central-difference gradients
 constexpr int kInnerPixels = kInner * kInner;
+static_assert(kInnerPixels == std::tuple_size_v<decltype(SubPixTemplate::gx)>);
 }  // namespace
 
 std::optional<SubPixResult> refine_subpixel(const Template8& t, const cv::Mat& image, const Vec2& start,
@@ -30,26 +32,18 @@ std::optional<SubPixResult> refine_subpixel(const Template8& t, const cv::Mat& i
   return o.result;
 }
 
-SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, const Vec2& start,
-                                      const SubPixConfig& config) {
-  AEROPTAM_CHECK(image.type() == CV_8UC1, "refine_subpixel needs a CV_8UC1 image");
-  {
-    const Status s = config.validate();
-    AEROPTAM_CHECK(s.ok(), s.ok() ? std::string() : s.error().message);
-  }
-  // Template Jacobians (steepest-descent images) and the 3x3 Hessian, once per call.
-  std::array<float, kInnerPixels> gx{};
-  std::array<float, kInnerPixels> gy{};
-  std::array<float, kInnerPixels> tv{};
+SubPixTemplate prepare_subpixel(const Template8& t) {
+  SubPixTemplate p;
+  // Template Jacobians (steepest-descent images) and the 3x3 Hessian.
   // H = sum of j j^T with j = (gx, gy, 1), accumulated element by element in pixel order.
   double hxx = 0.0, hxy = 0.0, hxb = 0.0, hyy = 0.0, hyb = 0.0;
   for (int r = 1; r < kPatchSize - 1; ++r) {
     for (int c = 1; c < kPatchSize - 1; ++c) {
       const auto i = static_cast<std::size_t>((r - 1) * kInner + (c - 1));
-      gx[i] = 0.5F * (static_cast<float>(t.at(c + 1, r)) - static_cast<float>(t.at(c - 1, r)));
-      gy[i] = 0.5F * (static_cast<float>(t.at(c, r + 1)) - static_cast<float>(t.at(c, r - 1)));
-      tv[i] = t.at(c, r);
-      const double jx = gx[i], jy = gy[i];
+      p.gx[i] = 0.5F * (static_cast<float>(t.at(c + 1, r)) - static_cast<float>(t.at(c - 1, r)));
+      p.gy[i] = 0.5F * (static_cast<float>(t.at(c, r + 1)) - static_cast<float>(t.at(c, r - 1)));
+      p.value[i] = t.at(c, r);
+      const double jx = p.gx[i], jy = p.gy[i];
       hxx += jx * jx;
       hxy += jx * jy;
       hxb += jx;
@@ -61,13 +55,33 @@ SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, 
   h << hxx, hxy, hxb, hxy, hyy, hyb, hxb, hyb, static_cast<double>(kInnerPixels);
   const Eigen::LDLT<Mat3> ldlt(h);
   // A flat or one-dimensional template cannot be localised in both directions.
+  p.flat = ldlt.info() != Eigen::Success || !ldlt.isPositive() || std::abs(ldlt.vectorD().minCoeff()) < 1e-6 * h.trace();
+  if (!p.flat) p.h_inv = ldlt.solve(Mat3::Identity());
+  return p;
+}
+
+SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, const Vec2& start,
+                                      const SubPixConfig& config) {
+  return refine_subpixel_outcome(prepare_subpixel(t), image, start, config);
+}
+
+SubPixOutcome refine_subpixel_outcome(const SubPixTemplate& t, const cv::Mat& image, const Vec2& start,
+                                      const SubPixConfig& config) {
+  AEROPTAM_CHECK(image.type() == CV_8UC1, "refine_subpixel needs a CV_8UC1 image");
+  {
+    const Status s = config.validate();
+    AEROPTAM_CHECK(s.ok(), s.ok() ? std::string() : s.error().message);
+  }
   SubPixOutcome out;
   out.result.pos = start;
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || std::abs(ldlt.vectorD().minCoeff()) < 1e-6 * h.trace()) {
+  if (t.flat) {
     out.status = SubPixStatus::kFlat;
     return out;
   }
-  const Mat3 h_inv = ldlt.solve(Mat3::Identity());
+  const Mat3& h_inv = t.h_inv;
+  const auto& gx = t.gx;
+  const auto& gy = t.gy;
+  const auto& tv = t.value;
 
   const std::size_t stride = image.step[0];
   const std::uint8_t* data = image.ptr<std::uint8_t>(0);

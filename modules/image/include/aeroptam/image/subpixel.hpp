@@ -13,6 +13,7 @@
 // p <- p - dp (inverse composition of a translation), b <- b + db. Converged when |dp| <
 // convergence_px (PTAM: 0.03 level pixels). PTAM starts with b = 0; so do we (the bias column
 // makes dp independent of the starting bias anyway).
+#include <array>
 #include <optional>
 
 #include <opencv2/core.hpp>
@@ -57,9 +58,24 @@ struct SubPixOutcome {
   SubPixResult result;
 };
 
+/// What a refinement needs of its template, computed once per template: the 6x6 inner pixels,
+/// their central-difference gradients and the inverse Gauss-Newton Hessian (position and
+/// intensity offset). Value type (about 500 bytes).
+struct SubPixTemplate {
+  std::array<float, 36> gx{};
+  std::array<float, 36> gy{};
+  std::array<float, 36> value{};
+  Mat3 h_inv = Mat3::Zero();
+  bool flat = true;  ///< no usable gradient in both directions: every refinement is kFlat
+};
+SubPixTemplate prepare_subpixel(const Template8& t);
+
 /// refine_subpixel with the reason of a failure and the last iterate (the tracker can tell matches
 /// that ran away, mostly wrong ones, from those that merely did not converge).
 SubPixOutcome refine_subpixel_outcome(const Template8& t, const cv::Mat& image, const Vec2& start,
+                                      const SubPixConfig& config = {});
+/// Same with the template prepared (the same result as with the template it was prepared from).
+SubPixOutcome refine_subpixel_outcome(const SubPixTemplate& t, const cv::Mat& image, const Vec2& start,
                                       const SubPixConfig& config = {});
 
 /// Refines `start` (level pixels) of template `t` on CV_8UC1 `image`. nullopt when the template
