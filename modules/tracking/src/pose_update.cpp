@@ -88,7 +88,14 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
       if (e2 >= c2) continue;
       const double t = 1.0 - e2 / c2;
       const double w = t * t;
-      H.noalias() += w * jac[i].transpose() * jac[i];
+      // w J^T J on the lower triangle only (all the LDLT reads), coefficient by coefficient as
+      // the product expression computes it.
+      const Mat26& J = jac[i];
+      for (int r = 0; r < 6; ++r) {
+        const double w0 = w * J(0, r);
+        const double w1 = w * J(1, r);
+        for (int c = 0; c <= r; ++c) H(r, c) += w0 * J(0, c) + w1 * J(1, c);
+      }
       b.noalias() += w * jac[i].transpose() * err[i];
     }
     const Vec6 delta = H.ldlt().solve(b);
