@@ -24,6 +24,40 @@ std::optional<PredictedPoint> predict_point(const Camera& camera, const SE3& T_c
   return pred;
 }
 
+namespace {
+
+// The search radius on level `level` and the score limit of a template: find_point's rules.
+double level_radius(double radius_px, int level) { return std::max(2.0, radius_px / image::level_scale(level)); }
+
+int score_limit(const image::Template8& t, const FindConfig& config) {
+  int max_score = config.max_zmssd;
+  if (config.max_zmssd_per_energy > 0) {
+    max_score = static_cast<int>(std::min<double>(max_score, config.max_zmssd_per_energy * t.energy()));
+  }
+  return max_score;
+}
+
+// A match below the limit at integer position `pos` of `level`, refined (or not) as `config` says.
+std::optional<FoundPoint> accept(const image::PatchMatch& match, int level, const std::optional<image::SubPixOutcome>& refined,
+                                 const FindConfig& config) {
+  FoundPoint found;
+  found.level = level;
+  found.score = match.score;
+  Vec2 pos(match.pos.x, match.pos.y);
+  if (config.subpixel) {
+    found.subpix = refined->status;
+    if (refined->status == image::SubPixStatus::kConverged) {
+      pos = refined->result.pos;
+    } else if (!config.keep_unrefined) {
+      return std::nullopt;
+    }
+  }
+  found.uv = image::level_to_zero(pos, level);
+  return found;
+}
+
+}  // namespace
+
 std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
                                      const FrameFeatures& target, double radius_px, const FindConfig& config,
                                      int search_level_override) {
@@ -40,30 +74,77 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   const int level = tmpl->search_level;
   if (level >= target.corners.num_levels) return std::nullopt;
   const Vec2 centre = image::zero_to_level(pred.uv, level);
-  const double radius = std::max(2.0, radius_px / image::level_scale(level));
   const auto& img = target.pyramid.level(level);
-  int max_score = config.max_zmssd;
-  if (config.max_zmssd_per_energy > 0) {
-    max_score = static_cast<int>(std::min<double>(max_score, config.max_zmssd_per_energy * tmpl->patch.energy()));
-  }
   const auto match = image::search_in_circle(tmpl->patch, img, target.corners.levels[static_cast<size_t>(level)],
-                                             centre, radius, max_score);
+                                             centre, level_radius(radius_px, level), score_limit(tmpl->patch, config));
   if (!match) return std::nullopt;
-  FoundPoint found;
-  found.level = level;
-  found.score = match->score;
-  Vec2 pos(match->pos.x, match->pos.y);
-  if (config.subpixel) {
-    const auto o = image::refine_subpixel_outcome(tmpl->patch, img, pos, config.subpix);
-    found.subpix = o.status;
-    if (o.status == image::SubPixStatus::kConverged) {
-      pos = o.result.pos;
-    } else if (!config.keep_unrefined) {
-      return std::nullopt;
-    }
+  std::optional<image::SubPixOutcome> refined;
+  if (config.subpixel) refined = image::refine_subpixel_outcome(tmpl->patch, img, Vec2(match->pos.x, match->pos.y), config.subpix);
+  return accept(*match, level, refined, config);
+}
+
+std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
+                                     PointSearchCache& cache, std::uint64_t target_key, double refresh_limit) {
+  const auto level_choice = image::choose_search_level(pred.warp, point.source_level, target.pyramid.num_levels());
+  if (!level_choice) return std::nullopt;
+  const int level = *level_choice;
+  // The template: the cached one while its sampling matrix is within refresh_limit of this warp's.
+  const bool same_source = cache.tmpl && cache.source == &source && cache.source_kf == point.source_kf &&
+                           cache.source_level == point.source_level && cache.source_uv == point.source_uv &&
+                           cache.tmpl->search_level == level;
+  bool keep = same_source;
+  if (keep) {
+    const Mat2 m = std::ldexp(1.0, level - point.source_level) * pred.warp.inverse();
+    const double limit2 = refresh_limit * refresh_limit;
+    for (int c = 0; c < 2 && keep; ++c) keep = (m.col(c) - cache.tmpl->source_per_template.col(c)).squaredNorm() <= limit2;
   }
-  found.uv = image::level_to_zero(pos, level);
-  return found;
+  if (!keep) {
+    cache.tmpl = image::make_warped_template_at_level(source.pyramid, point.source_level,
+                                                      image::zero_to_level(point.source_uv, point.source_level),
+                                                      pred.warp, level);
+    cache.source = &source;
+    cache.source_kf = point.source_kf;
+    cache.source_level = point.source_level;
+    cache.source_uv = point.source_uv;
+    cache.subpix.reset();
+    cache.target_key = 0;
+  }
+  if (!cache.tmpl || level >= target.corners.num_levels) return std::nullopt;
+  const image::Template8& patch = cache.tmpl->patch;
+  const int limit = score_limit(patch, config);
+  image::CircleSearch how;
+  how.bound = limit;
+  const Vec2 centre = image::zero_to_level(pred.uv, level);
+  const double radius = level_radius(radius_px, level);
+  const auto& img = target.pyramid.level(level);
+  const auto& corners = target.corners.levels[static_cast<size_t>(level)];
+  // The search: the best of the last circle stands for every corner of it when it lies in this
+  // one (a corner of the rest that ties it may still come first in row order).
+  const bool again = target_key != 0 && cache.target_key == target_key;
+  std::optional<image::PatchMatch> best;
+  if (again && (!cache.best || image::SearchCircle(centre, radius).contains(cache.best->pos))) {
+    how.skip_centre = cache.centre;
+    how.skip_radius = cache.radius;
+    if (cache.best) how.bound = cache.best->score + 1;
+    best = image::best_in_circle(patch, img, corners, centre, radius, how);
+    if (cache.best && (!best || image::better_match(*cache.best, *best))) best = cache.best;
+  } else {
+    best = image::best_in_circle(patch, img, corners, centre, radius, how);
+  }
+  const bool same_corner = again && best && cache.best && cache.best->pos == best->pos;
+  std::optional<image::SubPixOutcome> refined = same_corner ? cache.refined : std::nullopt;
+  if (best && config.subpixel && !refined) {
+    if (!cache.subpix) cache.subpix = image::prepare_subpixel(patch);
+    refined = image::refine_subpixel_outcome(*cache.subpix, img, Vec2(best->pos.x, best->pos.y), config.subpix);
+  }
+  cache.target_key = target_key;
+  cache.centre = centre;
+  cache.radius = radius;
+  cache.best = best;
+  cache.refined = refined;
+  if (!best) return std::nullopt;
+  return accept(*best, level, refined, config);
 }
 
 void set_patch_axes(const Camera& camera, const SE3& T_c_w, const Vec2& uv, const Vec3& p_c, MapPoint& point) {

@@ -3,6 +3,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 namespace aeroptam::map {
 namespace {
@@ -55,6 +56,117 @@ TEST(FindPoint, EnergyGateRejectsALowContrastPatchThatOnlyLooksLikeNoise) {
   ASSERT_TRUE(hit.has_value());
   EXPECT_EQ(hit->score, 0);
   EXPECT_NEAR((hit->uv - Vec2(32, 32)).norm(), 0.0, 1e-9);
+}
+
+// A 96x96 random texture (seeded, smoothed a little) with a corner at every third pixel: many
+// candidates per search circle.
+FrameFeatures dense_frame(unsigned seed) {
+  cv::Mat img(96, 96, CV_8UC1);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> u(0, 255);
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) img.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(u(rng));
+  cv::GaussianBlur(img, img, cv::Size(3, 3), 0.8);
+  FrameFeatures f;
+  image::PyramidConfig pc;
+  pc.num_levels = 1;
+  EXPECT_TRUE(f.pyramid.assign(img, pc).ok());
+  std::vector<image::Corner> corners;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = (y % 3); x < img.cols; x += 3) corners.push_back({x, y});
+  f.corners.num_levels = 1;
+  f.corners.levels[0].assign(corners, img.rows);
+  return f;
+}
+
+bool same(const std::optional<FoundPoint>& a, const std::optional<FoundPoint>& b) {
+  if (a.has_value() != b.has_value()) return false;
+  return !a || (a->uv == b->uv && a->level == b->level && a->score == b->score && a->subpix == b->subpix);
+}
+
+TEST(FindPointCache, EverySearchGivesWhatAnUncachedSearchWithTheCachedTemplateGives) {
+  // The source patch at (48, 48) is sought in a shifted copy of the source (the match at
+  // (50, 47)) from predictions around it, as the tracker does: two poses per frame, frame after
+  // frame. With refresh limit 0 every result equals the uncached search; with the limit, equals
+  // the uncached search under the warp the kept template was made with.
+  const FrameFeatures source = dense_frame(5);
+  FrameFeatures target = dense_frame(5);
+  cv::Mat shifted = cv::Mat(target.pyramid.level(0).size(), CV_8UC1, cv::Scalar(0));
+  source.pyramid.level(0)(cv::Rect(0, 1, 94, 95)).copyTo(shifted(cv::Rect(2, 0, 94, 95)));
+  image::PyramidConfig pc;
+  pc.num_levels = 1;
+  ASSERT_TRUE(target.pyramid.assign(shifted, pc).ok());
+  MapPoint p;
+  p.id = 0;
+  p.source_uv = Vec2(48, 48);
+  FindConfig config;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> off(-4.0, 4.0);
+  std::uniform_real_distribution<double> warp_noise(-0.03, 0.03);
+  for (const double limit : {0.0, 0.07}) {
+    PointSearchCache cache;
+    Mat2 template_warp = Mat2::Identity();
+    int reused = 0;
+    int found = 0;
+    for (std::uint64_t frame = 1; frame <= 40; ++frame) {
+      for (int stage = 0; stage < 2; ++stage) {
+        PredictedPoint pred;
+        pred.uv = Vec2(50 + off(rng), 47 + off(rng));
+        pred.warp = Mat2::Identity();
+        pred.warp(0, 0) += warp_noise(rng);
+        pred.warp(1, 0) += warp_noise(rng);
+        const double radius = stage == 0 ? 5.0 : 10.0;
+        const bool had = cache.tmpl.has_value();
+        const Mat2 before = had ? cache.tmpl->source_per_template : Mat2::Zero();
+        const auto got = find_point(pred, p, source, target, radius, config, cache, frame, limit);
+        ASSERT_TRUE(cache.tmpl.has_value());
+        const bool kept = had && cache.tmpl->source_per_template == before;
+        if (!kept) template_warp = pred.warp;
+        reused += kept ? 1 : 0;
+        PredictedPoint as_made = pred;
+        as_made.warp = template_warp;
+        const auto want = find_point(as_made, p, source, target, radius, config);
+        ASSERT_TRUE(same(got, want)) << "limit " << limit << " frame " << frame << " stage " << stage;
+        found += got ? 1 : 0;
+      }
+    }
+    if (limit == 0.0) {
+      EXPECT_EQ(reused, 0);
+    } else {
+      EXPECT_GT(reused, 60);  // PTAM's limit keeps the template for warps 0.03 apart
+    }
+    EXPECT_GT(found, 60);
+  }
+}
+
+TEST(FindPointCache, TheTemplateIsRemadeWhenTheWarpMovedPastTheLimitOrThePatchChanged) {
+  const FrameFeatures source = dense_frame(6);
+  const FrameFeatures target = dense_frame(6);
+  MapPoint p;
+  p.source_uv = Vec2(48, 48);
+  FindConfig config;
+  PointSearchCache cache;
+  PredictedPoint pred;
+  pred.uv = Vec2(48, 48);
+  pred.warp = Mat2::Identity();
+  const auto first = find_point(pred, p, source, target, 5.0, config, cache, 1, 0.07);
+  ASSERT_TRUE(first.has_value());
+  EXPECT_EQ(first->score, 0);
+  const Mat2 made = cache.tmpl->source_per_template;
+  pred.warp(0, 1) = 0.05;  // within 0.07: kept
+  find_point(pred, p, source, target, 5.0, config, cache, 2, 0.07);
+  EXPECT_EQ(cache.tmpl->source_per_template, made);
+  pred.warp(0, 1) = 0.09;  // a column moved by more than 0.07 since it was made: remade
+  find_point(pred, p, source, target, 5.0, config, cache, 3, 0.07);
+  EXPECT_NE(cache.tmpl->source_per_template, made);
+  const Mat2 remade = cache.tmpl->source_per_template;
+  p.source_uv = Vec2(40, 44);  // another patch: remade whatever the warp
+  find_point(pred, p, source, target, 5.0, config, cache, 4, 0.07);
+  EXPECT_EQ(cache.tmpl->source_per_template, remade);
+  EXPECT_EQ(cache.source_uv, Vec2(40, 44));
+  PointSearchCache fresh;
+  const auto want = find_point(pred, p, source, target, 5.0, config, fresh, 4, 0.07);
+  EXPECT_TRUE(same(find_point(pred, p, source, target, 5.0, config, cache, 5, 0.07), want));
 }
 
 }  // namespace

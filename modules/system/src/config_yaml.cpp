@@ -147,6 +147,7 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v("retry_without_coarse", c.retry_without_coarse);
   v("coarse_compare_prediction", c.coarse_compare_prediction);
   v("coarse_compare_max_interval_s", c.coarse_compare_max_interval_s);
+  v("template_refresh_limit", c.template_refresh_limit);
   v("consistent_min_inliers", c.consistent_min_inliers);
   v("consistent_min_fraction", c.consistent_min_fraction);
   v("coarse_min_previous_ratio", c.coarse_min_previous_ratio);

@@ -44,7 +44,7 @@ TEST(ConfigYaml, ErrorsNameFileLineAndKey) {
   EXPECT_NE(invalid.error().message.find("initial_baseline"), std::string::npos);
   // Session 12's and 16's tracker options name themselves when out of range.
   for (const char* bad : {"consistent_min_fraction: 1.5", "consistent_min_inliers: -1", "coarse_min_previous_ratio: -0.1",
-                          "coarse_blind_max_speed: -1", "coarse_compare_max_interval_s: -0.1"}) {
+                          "coarse_blind_max_speed: -1", "coarse_compare_max_interval_s: -0.1", "template_refresh_limit: -0.01"}) {
     auto r = parse_system_config(std::string("tracker:\n  ") + bad + "\n", "bad.yaml");
     ASSERT_FALSE(r.ok()) << bad;
     const std::string field = std::string(bad).substr(0, std::string(bad).find(':'));

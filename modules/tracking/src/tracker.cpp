@@ -38,6 +38,8 @@ Status TrackerConfig::validate() const {
   if (!(fine_radius_px > 0) || !(coarse_radius_px > 0) || !(fine_radius_after_coarse_px > 0))
     return make_error("", "fine_radius_px", "expected positive search radii");
   if (!(coarse_min_correction_px >= 0)) return make_error("", "coarse_min_correction_px", "expected >= 0");
+  if (!(template_refresh_limit >= 0 && template_refresh_limit < 1e3))
+    return make_error("", "template_refresh_limit", "expected >= 0 source pixels per template pixel (0 = always remade)");
   if (!(coarse_compare_max_interval_s >= 0))
     return make_error("", "coarse_compare_max_interval_s", "expected >= 0 seconds between tracked frames");
   if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
@@ -114,6 +116,7 @@ void Tracker::reset() {
   initialiser_.reset();
   init_history_ = {};
   init_motion_.reset();
+  search_cache_.clear();
 }
 
 std::shared_ptr<map::FrameFeatures> Tracker::prepare(const cv::Mat& grey, double t) {
@@ -188,8 +191,8 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   Attempt a;
   a.T_c_w = T_pred;
   const int levels = f.pyramid.num_levels();
-  map::FindConfig find = config_.find;
-  find.max_zmssd_per_energy = energy_gate(f);
+  map::FindConfig find_config = config_.find;
+  find_config.max_zmssd_per_energy = energy_gate(f);
   // Rolling shutter: against the previous tracked pose (none after a recovery: it is a guess).
   const RowTimes rows = after_recovery || !pose_t_ ? RowTimes{} : row_times(f.t, *pose_t_);
   const SE3* T_previous = rows.rolling() ? &T_c_w_ : nullptr;
@@ -216,6 +219,13 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   auto source_of = [&](const map::MapPoint& p) -> const map::FrameFeatures* {
     const auto* kf = snap.keyframe(p.source_kf);
     return kf ? kf->features.get() : nullptr;
+  };
+  // Searches a point in this frame through its cache (frame_index_ + 1 > 0 names the frame).
+  auto find = [&](const map::PredictedPoint& pred, const map::MapPoint& p, const map::FrameFeatures& src, double radius) {
+    const auto id = static_cast<size_t>(p.id);
+    if (id >= search_cache_.size()) search_cache_.resize(id + 1);
+    return map::find_point(pred, p, src, f, radius, find_config, search_cache_[id], static_cast<std::uint64_t>(frame_index_ + 1),
+                           config_.template_refresh_limit);
   };
 
   predict_all(T_pred);
@@ -246,7 +256,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
         const auto& p = snap.points[c.point];
         const auto* src = source_of(p);
         if (!src) continue;
-        const auto hit = map::find_point(c.pred, p, *src, f, radius, find);
+        const auto hit = find(c.pred, p, *src, radius);
         if (!hit || (config_.drop_diverged && hit->subpix == image::SubPixStatus::kDiverged)) continue;
         ms.push_back(measurement(p, *hit));
         shifts.push_back((hit->uv - c.pred.uv).norm());
@@ -295,7 +305,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       const auto* src = source_of(p);
       if (!src) continue;
       ++a.attempted[static_cast<size_t>(c.pred.search_level)];
-      const auto hit = map::find_point(c.pred, p, *src, f, radius, find);
+      const auto hit = find(c.pred, p, *src, radius);
       if (!hit) continue;
       hits.push_back({measurement(p, *hit),
                       {p.id, hit->uv, hit->level, false},
@@ -465,6 +475,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     }
     if (inbox_.init_state() == map::InitState::kDone) {
       const auto snap = map_.snapshot();
+      search_cache_.clear();  // the new map's ids name other patches
       if (seeking_new_map_) {
         ++map_epoch_;
         seeking_new_map_ = false;

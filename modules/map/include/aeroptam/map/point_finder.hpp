@@ -4,8 +4,10 @@
 // corners around the prediction with ZMSSD, refine to sub-pixel.
 //
 // Responsible for: the per-point geometry (projection, affine warp from the point's patch axes,
-// search level) and the search. Not responsible for: choosing which points to search, the pose
-// update (tracking) or deciding what is an outlier (mapping).
+// search level), the search, and what one point's searches can share (PointSearchCache: its
+// template, its last circle and refinement). Not responsible for: choosing which points to
+// search, the pose update (tracking) or deciding what is an outlier (mapping).
+#include <cstdint>
 #include <optional>
 
 #include "aeroptam/core/camera.hpp"
@@ -61,6 +63,41 @@ struct FoundPoint {
 std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
                                      const FrameFeatures& target, double radius_px, const FindConfig& config,
                                      int search_level_override = -1);
+
+/// One map point's last template and last search, kept by the caller between find_point calls
+/// (PTAM keeps a PatchFinder per map point in its tracker). Value type; one per point; not
+/// synchronised. Use it with one FindConfig and one `refresh_limit` throughout.
+struct PointSearchCache {
+  std::optional<image::WarpedTemplate> tmpl;
+  std::optional<image::SubPixTemplate> subpix;  ///< tmpl prepared for refinement, when one ran
+  // What the template was made from (a point's source patch does not move, but ids of another
+  // map may name another patch: the owner clears the caches when the map changes, this is a guard).
+  const FrameFeatures* source = nullptr;
+  KeyFrameId source_kf = -1;
+  int source_level = -1;
+  Vec2 source_uv = Vec2::Zero();
+  // The last search with this template: in which target, the circle (search-level pixels), the
+  // best corner in it below the score limit, and that corner's sub-pixel refinement.
+  std::uint64_t target_key = 0;  ///< 0: none
+  Vec2 centre = Vec2::Zero();
+  double radius = -1.0;
+  std::optional<image::PatchMatch> best;
+  std::optional<image::SubPixOutcome> refined;
+};
+
+/// find_point with a cache, for a tracker that searches the same points frame after frame and
+/// the same frame from two poses:
+/// - the template is remade only when the source patch or the search level changed, or a column
+///   of the sampling matrix (WarpedTemplate::source_per_template: source pixels per template
+///   pixel) moved by more than `refresh_limit` since it was made (PTAM's MakeTemplateCoarseCont:
+///   0.07; 0 remakes it whenever the warp changed);
+/// - a second search in the same target (`target_key`, nonzero, unique per target image) with the
+///   same template scores only the corners the last search did not, when the last search's best
+///   corner lies in the new circle, and reuses the last refinement when the same corner wins.
+/// The result is what find_point without a cache gives with the cached template.
+std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
+                                     PointSearchCache& cache, std::uint64_t target_key, double refresh_limit);
 
 /// The patch axes (see MapPoint) of a point at camera-frame position p_c seen at level-0 pixel uv
 /// in a keyframe with pose T_c_w: one level-0 pixel along u and v on the fronto-parallel plane

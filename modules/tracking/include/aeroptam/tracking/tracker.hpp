@@ -66,6 +66,14 @@ struct TrackerConfig {
   int fine_max_points = 1000;
   double fine_radius_px = 10;               ///< level-0 pixels
   double fine_radius_after_coarse_px = 5;   ///< PTAM: 5 once the coarse stage has corrected the pose
+  /// PTAM's template reuse (MakeTemplateCoarseCont: 0.07): a point's warped template is kept from
+  /// search to search (stages, frames) until a column of its sampling matrix moved by more than
+  /// this (source pixels per template pixel); a second search of the point in the same frame then
+  /// scores only corners the first did not (map::PointSearchCache). 0 (default): every search
+  /// warps its template exactly. PTAM's 0.07 tracks TUM fr1 in 3.4-3.5 instead of 4.3-4.4 ms,
+  /// but the normal-light flights meet their target in 31 of 42 runs instead of 42 (tracker
+  /// seeds 1-6; README, tracking time).
+  double template_refresh_limit = 0.0;
   PoseUpdateConfig pose;
   /// The tracker's search: with the energy gate (max_zmssd_per_energy 0.7, README: tracker study).
   /// find.max_zmssd_per_energy applies to a frame when the corner policy chose a level-0 FAST
@@ -299,6 +307,8 @@ class Tracker {
   bool seeking_new_map_ = false;
   int bad_frames_ = 0;
   std::int64_t frame_index_ = -1;
+  /// Per map point id (ids are indices): its template and last search; cleared with every new map.
+  std::vector<map::PointSearchCache> search_cache_;
   std::int64_t last_keyframe_frame_ = 0;
   SE3 T_c_w_;
   /// Time of T_c_w_ when it is a tracked pose (not a prediction kept through a bad frame).
