@@ -50,8 +50,9 @@ TEST(LevelCorners, InCircleMatchesBruteForce) {
   std::vector<Corner> got;
   int nonempty = 0;
   for (int trial = 0; trial < 500; ++trial) {
-    const Vec2 c(ucx(rng), ucy(rng));
-    const double r = trial % 50 == 0 ? static_cast<double>(trial % 7) : ur(rng);  // some integer radii
+    Vec2 c(ucx(rng), ucy(rng));
+    if (trial % 5 == 0) c = Vec2(std::round(c.x()) + 0.5, std::round(c.y()));  // boundary ties
+    const double r = trial % 50 == 0 || trial % 5 == 0 ? static_cast<double>(trial % 7) : ur(rng);  // some integer radii
     lc.in_circle(c, r, got);
     std::vector<Corner> want;
     for (const Corner& k : all) {
@@ -60,39 +61,16 @@ TEST(LevelCorners, InCircleMatchesBruteForce) {
     auto less = [](const Corner& a, const Corner& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; };
     std::sort(want.begin(), want.end(), less);
     ASSERT_EQ(got, want) << "centre " << c.transpose() << " radius " << r;
-    nonempty += got.empty() ? 0 : 1;
-  }
-  EXPECT_GT(nonempty, 300);  // the test really exercises non-trivial queries
-}
-
-TEST(LevelCorners, SearchCircleContainsExactlyTheCornersTheSearchVisits) {
-  // The membership test a second search uses to skip the first one's circle must agree with the
-  // visit, corner for corner, including half-integer centres and integer radii (boundary ties).
-  std::mt19937 rng(43);
-  const int w = 120;
-  const int h = 90;
-  const std::vector<Corner> all = random_corners(rng, 2000, w, h);
-  LevelCorners lc;
-  lc.assign(all, h);
-  std::uniform_real_distribution<double> ucx(-10.0, w + 10.0);
-  std::uniform_real_distribution<double> ucy(-10.0, h + 10.0);
-  std::uniform_real_distribution<double> ur(0.0, 15.0);
-  int visited = 0;
-  for (int trial = 0; trial < 400; ++trial) {
-    Vec2 c(ucx(rng), ucy(rng));
-    if (trial % 4 == 0) c = Vec2(std::round(c.x()) + 0.5, std::round(c.y()));
-    const double r = trial % 3 == 0 ? static_cast<double>(trial % 9) : ur(rng);
-    std::vector<Corner> seen;
-    lc.for_each_in_circle(c, r, [&](const Corner& k) { seen.push_back(k); });
+    // The membership test a second search uses to skip the first one's circle agrees too.
     const SearchCircle circle(c, r);
     std::vector<Corner> contained;
     for (const Corner& k : lc.corners())
       if (circle.contains(k)) contained.push_back(k);
-    ASSERT_EQ(seen, contained) << "centre " << c.transpose() << " radius " << r;
-    visited += static_cast<int>(seen.size());
+    ASSERT_EQ(contained, want) << "centre " << c.transpose() << " radius " << r;
+    nonempty += got.empty() ? 0 : 1;
   }
-  EXPECT_GT(visited, 1000);
   EXPECT_FALSE(SearchCircle(Vec2(5, 5), -1.0).contains(Corner{5, 5}));
+  EXPECT_GT(nonempty, 300);  // the test really exercises non-trivial queries
 }
 
 TEST(LevelCorners, InCircleIncludesCornersExactlyOnTheBoundary) {
