@@ -1,6 +1,9 @@
 # One compile-flags target for all our code (STYLE.md: mixed -march flags crash Eigen code).
 add_library(aeroptam_flags INTERFACE)
-target_compile_options(aeroptam_flags INTERFACE -Wall -Wextra -Wpedantic -Werror -Wno-psabi)
+# -ffp-contract=off: no fused multiply-adds where the target has them (aarch64, -march builds), so
+# that results are the same on every machine and code that repeats a computation to get the same
+# bits (the corner search's circle test, the pose update's normal matrix) gets them.
+target_compile_options(aeroptam_flags INTERFACE -Wall -Wextra -Wpedantic -Werror -Wno-psabi -ffp-contract=off)
 target_compile_features(aeroptam_flags INTERFACE cxx_std_20)
 if(AEROPTAM_SANITIZE)
   string(REPLACE ";" "," _san "${AEROPTAM_SANITIZE}")

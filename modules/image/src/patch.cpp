@@ -134,7 +134,7 @@ std::optional<PatchMatch> search_positions(const Template8& t, const cv::Mat& im
 }
 
 std::optional<PatchMatch> best_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
-                                         const Vec2& centre, double radius, const CircleSearch& how) {
+                                         const Vec2& centre, double radius, const CircleSearchOptions& how) {
   AEROPTAM_CHECK(image.type() == CV_8UC1, "best_in_circle needs a CV_8UC1 image");
   const PreparedTemplate p = prepare(t);
   const std::size_t stride = image.step[0];
@@ -156,7 +156,7 @@ std::optional<PatchMatch> best_in_circle(const Template8& t, const cv::Mat& imag
 
 std::optional<PatchMatch> search_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
                                            const Vec2& centre, double radius, int max_score) {
-  CircleSearch how;
+  CircleSearchOptions how;
   how.bound = max_score;
   return best_in_circle(t, image, corners, centre, radius, how);
 }

@@ -51,8 +51,9 @@ TEST(LevelCorners, InCircleMatchesBruteForce) {
   int nonempty = 0;
   for (int trial = 0; trial < 500; ++trial) {
     Vec2 c(ucx(rng), ucy(rng));
-    if (trial % 5 == 0) c = Vec2(std::round(c.x()) + 0.5, std::round(c.y()));  // boundary ties
-    const double r = trial % 50 == 0 || trial % 5 == 0 ? static_cast<double>(trial % 7) : ur(rng);  // some integer radii
+    // Some integer radii; with an integer centre, corners land exactly on the circle and its box.
+    if (trial % 5 == 0) c = Vec2(std::round(c.x()), std::round(c.y()));
+    const double r = trial % 50 == 0 || trial % 5 == 0 ? static_cast<double>(trial % 7) : ur(rng);
     lc.in_circle(c, r, got);
     std::vector<Corner> want;
     for (const Corner& k : all) {
@@ -79,6 +80,10 @@ TEST(LevelCorners, InCircleIncludesCornersExactlyOnTheBoundary) {
   std::vector<Corner> got;
   lc.in_circle(Vec2(10, 10), 5.0, got);  // (13,14) and (10,15) at distance 5
   EXPECT_EQ(got.size(), 3U);
+  const SearchCircle circle(Vec2(10, 10), 5.0);
+  EXPECT_TRUE(circle.contains({13, 14}));
+  EXPECT_TRUE(circle.contains({10, 15}));
+  EXPECT_FALSE(circle.contains({16, 10}));
 }
 
 TEST(LevelCorners, PushBackBuildsTheSameIndexAsAssign) {

@@ -153,12 +153,12 @@ TEST(SearchInCircle, ASecondSearchThatSkipsTheFirstCircleGivesTheFullSearchsAnsw
     const Vec2 second = first + Vec2(ud(rng), ud(rng));
     const double r1 = 3.0 + trial % 4;
     const double r2 = 2.0 * r1;
-    CircleSearch bounded;
+    CircleSearchOptions bounded;
     bounded.bound = trial % 2 == 0 ? std::numeric_limits<int>::max() : 40000;
     const auto full = best_in_circle(t, im, lc, second, r2, bounded);
     const auto old = best_in_circle(t, im, lc, first, r1, bounded);
     if (old && !SearchCircle(second, r2).contains(old->pos)) continue;
-    CircleSearch rest = bounded;
+    CircleSearchOptions rest = bounded;
     rest.skip_centre = first;
     rest.skip_radius = r1;
     if (old) rest.bound = old->score + 1;

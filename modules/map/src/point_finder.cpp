@@ -113,7 +113,7 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   if (!cache.tmpl || level >= target.corners.num_levels) return std::nullopt;
   const image::Template8& patch = cache.tmpl->patch;
   const int limit = score_limit(patch, config);
-  image::CircleSearch how;
+  image::CircleSearchOptions how;
   how.bound = limit;
   const Vec2 centre = image::zero_to_level(pred.uv, level);
   const double radius = level_radius(radius_px, level);
@@ -121,7 +121,8 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   const auto& corners = target.corners.levels[static_cast<size_t>(level)];
   // The search: the best of the last circle stands for every corner of it when it lies in this
   // one (a corner of the rest that ties it may still come first in row order).
-  const bool again = target_key != 0 && cache.target_key == target_key;
+  const bool again = target_key != 0 && cache.target_key == target_key && cache.limit == limit &&
+                     cache.subpixel_on == config.subpixel && cache.subpix_config == config.subpix;
   std::optional<image::PatchMatch> best;
   if (again && (!cache.best || image::SearchCircle(centre, radius).contains(cache.best->pos))) {
     how.skip_centre = cache.centre;
@@ -141,6 +142,9 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   cache.target_key = target_key;
   cache.centre = centre;
   cache.radius = radius;
+  cache.limit = limit;
+  cache.subpixel_on = config.subpixel;
+  cache.subpix_config = config.subpix;
   cache.best = best;
   cache.refined = refined;
   if (!best) return std::nullopt;

@@ -108,14 +108,23 @@ TEST(FindPointCache, EverySearchGivesWhatAnUncachedSearchWithTheCachedTemplateGi
     Mat2 template_warp = Mat2::Identity();
     int reused = 0;
     int found = 0;
-    for (std::uint64_t frame = 1; frame <= 40; ++frame) {
+    int second_kept = 0;
+    for (std::uint64_t frame = 1; frame <= 60; ++frame) {
+      Mat2 warp = Mat2::Identity();
       for (int stage = 0; stage < 2; ++stage) {
         PredictedPoint pred;
-        pred.uv = Vec2(50 + off(rng), 47 + off(rng));
-        pred.warp = Mat2::Identity();
-        pred.warp(0, 0) += warp_noise(rng);
-        pred.warp(1, 0) += warp_noise(rng);
-        const double radius = stage == 0 ? 5.0 : 10.0;
+        // The second search sometimes far from the first (its best outside the new circle), and
+        // with the first search's exact warp half of the time (a kept template at limit 0 too).
+        const double spread = stage == 1 && frame % 4 == 0 ? 3.0 : 1.0;
+        pred.uv = Vec2(50 + spread * off(rng), 47 + spread * off(rng));
+        if (stage == 0 || frame % 2 == 0) {
+          warp = Mat2::Identity();
+          warp(0, 0) += warp_noise(rng);
+          warp(1, 0) += warp_noise(rng);
+        }
+        pred.warp = warp;
+        // Radii in both orders: a small circle after a large one and the reverse.
+        const double radius = (stage == 0) == (frame % 3 == 0) ? 10.0 : 4.0;
         const bool had = cache.tmpl.has_value();
         const Mat2 before = had ? cache.tmpl->source_per_template : Mat2::Zero();
         const auto got = find_point(pred, p, source, target, radius, config, cache, frame, limit);
@@ -123,6 +132,7 @@ TEST(FindPointCache, EverySearchGivesWhatAnUncachedSearchWithTheCachedTemplateGi
         const bool kept = had && cache.tmpl->source_per_template == before;
         if (!kept) template_warp = pred.warp;
         reused += kept ? 1 : 0;
+        second_kept += kept && stage == 1 ? 1 : 0;
         PredictedPoint as_made = pred;
         as_made.warp = template_warp;
         const auto want = find_point(as_made, p, source, target, radius, config);
@@ -131,10 +141,11 @@ TEST(FindPointCache, EverySearchGivesWhatAnUncachedSearchWithTheCachedTemplateGi
       }
     }
     if (limit == 0.0) {
-      EXPECT_EQ(reused, 0);
+      EXPECT_EQ(reused, 30);  // exactly the second searches with the first one's warp
     } else {
-      EXPECT_GT(reused, 60);  // PTAM's limit keeps the template for warps 0.03 apart
+      EXPECT_GT(reused, 90);  // PTAM's limit keeps the template for warps 0.03 apart
     }
+    EXPECT_GE(second_kept, 30);  // the second searches that reuse the first one's circle
     EXPECT_GT(found, 60);
   }
 }
@@ -160,10 +171,12 @@ TEST(FindPointCache, TheTemplateIsRemadeWhenTheWarpMovedPastTheLimitOrThePatchCh
   find_point(pred, p, source, target, 5.0, config, cache, 3, 0.07);
   EXPECT_NE(cache.tmpl->source_per_template, made);
   const Mat2 remade = cache.tmpl->source_per_template;
-  p.source_uv = Vec2(40, 44);  // another patch: remade whatever the warp
+  p.source_uv = Vec2(40, 44);  // another patch, same warp: remade from the new patch
   find_point(pred, p, source, target, 5.0, config, cache, 4, 0.07);
   EXPECT_EQ(cache.tmpl->source_per_template, remade);
-  EXPECT_EQ(cache.source_uv, Vec2(40, 44));
+  const auto from_new_patch = image::make_warped_template_at_level(source.pyramid, 0, Vec2(40, 44), pred.warp, 0);
+  ASSERT_TRUE(from_new_patch.has_value());
+  EXPECT_EQ(cache.tmpl->patch.pixels, from_new_patch->patch.pixels);
   PointSearchCache fresh;
   const auto want = find_point(pred, p, source, target, 5.0, config, fresh, 4, 0.07);
   EXPECT_TRUE(same(find_point(pred, p, source, target, 5.0, config, cache, 5, 0.07), want));

@@ -39,7 +39,8 @@ Status TrackerConfig::validate() const {
     return make_error("", "fine_radius_px", "expected positive search radii");
   if (!(coarse_min_correction_px >= 0)) return make_error("", "coarse_min_correction_px", "expected >= 0");
   if (!(template_refresh_limit >= 0 && template_refresh_limit < 1e3))
-    return make_error("", "template_refresh_limit", "expected >= 0 source pixels per template pixel (0 = always remade)");
+    return make_error("", "template_refresh_limit",
+                      "expected source pixels per template pixel in [0, 1000) (0 = remade whenever the warp changes)");
   if (!(coarse_compare_max_interval_s >= 0))
     return make_error("", "coarse_compare_max_interval_s", "expected >= 0 seconds between tracked frames");
   if (!(find.max_zmssd_per_energy >= 0)) return make_error("", "max_zmssd_per_energy", "expected >= 0 (0 = off)");
@@ -222,6 +223,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   };
   // Searches a point in this frame through its cache (frame_index_ + 1 > 0 names the frame).
   auto find = [&](const map::PredictedPoint& pred, const map::MapPoint& p, const map::FrameFeatures& src, double radius) {
+    if (p.id < 0) return map::find_point(pred, p, src, f, radius, find_config);  // not a map's point: no cache
     const auto id = static_cast<size_t>(p.id);
     if (id >= search_cache_.size()) search_cache_.resize(id + 1);
     return map::find_point(pred, p, src, f, radius, find_config, search_cache_[id], static_cast<std::uint64_t>(frame_index_ + 1),

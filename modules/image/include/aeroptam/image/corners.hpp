@@ -105,7 +105,7 @@ class LevelCorners {
   /// radius in this level's pixels, in (y, x) order; visits only rows within
   /// [centre.y - radius, centre.y + radius] and, in each, only the corners within
   /// [centre.x - radius, centre.x + radius]: the row's block index gives the first corner of the
-  /// kBlockWidth-pixel column block holding centre.x - radius (PTAM scans the whole row; a
+  /// kBlockWidth-pixel column block holding ceil(centre.x - radius) (PTAM scans the whole row; a
   /// binary search per row cost more than the patch comparisons on real images).
   template <class F>
   void for_each_in_circle(const Vec2& centre, double radius, F&& f) const {

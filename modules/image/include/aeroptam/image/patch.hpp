@@ -89,7 +89,7 @@ inline bool better_match(const PatchMatch& a, const PatchMatch& b) {
 }
 
 /// Options of best_in_circle.
-struct CircleSearch {
+struct CircleSearchOptions {
   /// Corners within skip_radius of skip_centre are not scored (a circle already searched with the
   /// same template); skip_radius < 0 skips none.
   Vec2 skip_centre = Vec2::Zero();
@@ -101,6 +101,6 @@ struct CircleSearch {
 /// The best corner within `radius` of `centre` scoring below `how.bound` (nullopt: none), ties to
 /// the corner first in (y, x) order. search_in_circle is this with no skip and bound max_score.
 std::optional<PatchMatch> best_in_circle(const Template8& t, const cv::Mat& image, const LevelCorners& corners,
-                                         const Vec2& centre, double radius, const CircleSearch& how = {});
+                                         const Vec2& centre, double radius, const CircleSearchOptions& how = {});
 
 }  // namespace aeroptam::image

@@ -6,7 +6,8 @@
 // the source image (bilinear) into an 8x8 template that should look like the target image at that
 // level. Not responsible for: computing the warp from a map point's patch plane and the camera
 // poses (tracker / map point code), or caching templates between frames (PTAM regenerates a
-// template only when the warp changed by more than 0.07 per column: map::PointSearchCache).
+// template only when a column of its sampling matrix moved by more than 0.07:
+// map::PointSearchCache).
 //
 // The warp A (2x2) is d(target level-0 pixel) / d(source level-0 pixel) at the point: a small
 // source offset ds maps to the target offset A ds.

@@ -35,6 +35,7 @@ struct SubPixConfig {
 
   /// Names the first bad field, or success.
   Status validate() const;
+  friend bool operator==(const SubPixConfig&, const SubPixConfig&) = default;
 };
 
 struct SubPixResult {

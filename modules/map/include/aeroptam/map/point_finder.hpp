@@ -66,7 +66,7 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
 
 /// One map point's last template and last search, kept by the caller between find_point calls
 /// (PTAM keeps a PatchFinder per map point in its tracker). Value type; one per point; not
-/// synchronised. Use it with one FindConfig and one `refresh_limit` throughout.
+/// synchronised; the owner clears it when the map changes (ids of another map name other patches).
 struct PointSearchCache {
   std::optional<image::WarpedTemplate> tmpl;
   std::optional<image::SubPixTemplate> subpix;  ///< tmpl prepared for refinement, when one ran
@@ -77,10 +77,14 @@ struct PointSearchCache {
   int source_level = -1;
   Vec2 source_uv = Vec2::Zero();
   // The last search with this template: in which target, the circle (search-level pixels), the
-  // best corner in it below the score limit, and that corner's sub-pixel refinement.
+  // score limit and refinement settings, the best corner in it below the limit, and that corner's
+  // sub-pixel refinement. A search with another limit or other settings does not reuse it.
   std::uint64_t target_key = 0;  ///< 0: none
   Vec2 centre = Vec2::Zero();
   double radius = -1.0;
+  int limit = 0;
+  bool subpixel_on = false;
+  image::SubPixConfig subpix_config;
   std::optional<image::PatchMatch> best;
   std::optional<image::SubPixOutcome> refined;
 };
@@ -92,8 +96,9 @@ struct PointSearchCache {
 ///   pixel) moved by more than `refresh_limit` since it was made (PTAM's MakeTemplateCoarseCont:
 ///   0.07; 0 remakes it whenever the warp changed);
 /// - a second search in the same target (`target_key`, nonzero, unique per target image) with the
-///   same template scores only the corners the last search did not, when the last search's best
-///   corner lies in the new circle, and reuses the last refinement when the same corner wins.
+///   same template, score limit and refinement settings scores only the corners the last search
+///   did not when the last search's best corner lies in the new circle (else all of the new
+///   circle), and reuses the last refinement when the same corner wins.
 /// The result is what find_point without a cache gives with the cached template.
 std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
                                      const FrameFeatures& target, double radius_px, const FindConfig& config,
