@@ -31,11 +31,11 @@ Camera make_camera(int width, int height, const CameraParams& params) {
 
 // A Kinect-like calibration (radtan, mild; made-up values of that camera's kind).
 RadTanParams tum_fr1_params() {
-  return {517.3, 516.5, 318.6, 255.3, 0.25, -0.9, -0.005, 0.0025, 1.1};
+  return {525.5, 523.25, 314.5, 247.75, 0.3, -1.0, -0.004, 0.003, 1.25};
 }
 // A wide-FOV calibration like the Crazyflie FPV camera's (radtan, strong: its image corners are
 // ~60 degrees off-axis where the polynomial is extrapolated; made-up values of that kind).
-RadTanParams crazyflie_params() { return {210.24, 211.48, 318.51, 252.48, 0.2, -0.21, 0.0007, 0.0008, 0.048}; }
+RadTanParams crazyflie_params() { return {205.5, 207.25, 322.0, 246.0, 0.18, -0.19, 0.0006, 0.0009, 0.045}; }
 // PTAM's example camera.cfg [1.0245 1.36692 0.498765 0.526057 0.921826] for 640x480, converted
 // to our pixel convention (fx = W fx_n, cx = W cx_n - 0.5).
 AtanParams ptam_atan_params() {
@@ -244,12 +244,12 @@ TEST(CameraCreate, RejectsBadInputNamingTheField) {
 TEST(CameraCreate, AccessorsAndNames) {
   const Camera c = make_camera(640, 480, tum_fr1_params());
   EXPECT_EQ(c.model_name(), "radtan");
-  EXPECT_EQ(c.fx(), 517.3);
-  EXPECT_EQ(c.fy(), 516.5);
-  EXPECT_EQ(c.cx(), 318.6);
-  EXPECT_EQ(c.cy(), 255.3);
+  EXPECT_EQ(c.fx(), 525.5);
+  EXPECT_EQ(c.fy(), 523.25);
+  EXPECT_EQ(c.cx(), 314.5);
+  EXPECT_EQ(c.cy(), 247.75);
   Mat3 K;
-  K << 517.3, 0, 318.6, 0, 516.5, 255.3, 0, 0, 1;
+  K << 525.5, 0, 314.5, 0, 523.25, 247.75, 0, 0, 1;
   EXPECT_EQ(c.K(), K);
   EXPECT_TRUE(std::holds_alternative<RadTanParams>(c.params()));
   EXPECT_EQ(make_camera(640, 480, PinholeParams{1, 1, 0, 0}).model_name(), "pinhole");

@@ -30,8 +30,8 @@ inline Camera radtan_camera() {
   p.fy = 458.0;
   p.cx = 322.0;
   p.cy = 241.0;
-  p.k1 = -0.28;
-  p.k2 = 0.07;
+  p.k1 = -0.25;
+  p.k2 = 0.06;
   p.p1 = 2e-4;
   p.p2 = -1.5e-4;
   auto cam = Camera::create(640, 480, p);

@@ -22,19 +22,19 @@ std::filesystem::path write_file(const std::filesystem::path& p, const std::stri
 // Made-up values in the sequence-folder format (not any real camera's).
 const char* kSequenceRadtan = R"(# a comment
 camera_model: pinhole
-width: 720
-height: 480
-fx: 450.5
-fy: 449.25
-cx: 370.75
-cy: 245.5
+width: 320
+height: 240
+fx: 300.0
+fy: 310.0
+cx: 161.5
+cy: 118.5
 distortion_model: radtan   # k1 k2 p1 p2
-distortion_coeffs: [-0.25, 0.065, 0.0002, 1.5e-05]
-rate_hz: 20
+distortion_coeffs: [-0.1, 0.02, 0.001, -0.002]
+rate_hz: 15
 color: mono8
-T_body_cam0: [0.0, -1.0, 0.0, -0.02,
-              1.0,  0.0, 0.0, -0.065,
-              0.0,  0.0, 1.0, 0.01,
+T_body_cam0: [0.0, -1.0, 0.0, 0.1,
+              1.0,  0.0, 0.0, 0.2,
+              0.0,  0.0, 1.0, 0.3,
               0.0,  0.0, 0.0, 1.0]
 )";
 
@@ -44,23 +44,23 @@ TEST(Calibration, SequenceYamlRadtanWithExtrinsic) {
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->format, "sequence-yaml");
   EXPECT_EQ(c->path, p.string());
-  EXPECT_EQ(c->camera.width(), 720);
-  EXPECT_EQ(c->camera.height(), 480);
-  EXPECT_DOUBLE_EQ(c->camera.fx(), 450.5);
-  EXPECT_DOUBLE_EQ(c->camera.fy(), 449.25);
-  EXPECT_DOUBLE_EQ(c->camera.cx(), 370.75);
-  EXPECT_DOUBLE_EQ(c->camera.cy(), 245.5);
-  EXPECT_DOUBLE_EQ(c->rate_hz, 20.0);
+  EXPECT_EQ(c->camera.width(), 320);
+  EXPECT_EQ(c->camera.height(), 240);
+  EXPECT_DOUBLE_EQ(c->camera.fx(), 300.0);
+  EXPECT_DOUBLE_EQ(c->camera.fy(), 310.0);
+  EXPECT_DOUBLE_EQ(c->camera.cx(), 161.5);
+  EXPECT_DOUBLE_EQ(c->camera.cy(), 118.5);
+  EXPECT_DOUBLE_EQ(c->rate_hz, 15.0);
   const auto* rt = std::get_if<RadTanParams>(&c->camera.params());
   ASSERT_NE(rt, nullptr);
-  EXPECT_DOUBLE_EQ(rt->k1, -0.25);
-  EXPECT_DOUBLE_EQ(rt->k2, 0.065);
-  EXPECT_DOUBLE_EQ(rt->p1, 0.0002);
-  EXPECT_DOUBLE_EQ(rt->p2, 1.5e-05);
+  EXPECT_DOUBLE_EQ(rt->k1, -0.1);
+  EXPECT_DOUBLE_EQ(rt->k2, 0.02);
+  EXPECT_DOUBLE_EQ(rt->p1, 0.001);
+  EXPECT_DOUBLE_EQ(rt->p2, -0.002);
   EXPECT_DOUBLE_EQ(rt->k3, 0.0);
   ASSERT_TRUE(c->T_body_cam.has_value());
-  EXPECT_NEAR(c->T_body_cam->translation().x(), -0.02, 1e-12);
-  EXPECT_NEAR(c->T_body_cam->translation().z(), 0.01, 1e-12);
+  EXPECT_NEAR(c->T_body_cam->translation().x(), 0.1, 1e-12);
+  EXPECT_NEAR(c->T_body_cam->translation().z(), 0.3, 1e-12);
   EXPECT_NEAR(c->T_body_cam->rotation()(1, 0), 1.0, 1e-6);
 }
 
@@ -91,40 +91,36 @@ TEST(Calibration, SequenceYamlNoneAtanEquidistant) {
   EXPECT_DOUBLE_EQ(e->k4, -0.0003);
 }
 
+// The EuRoC ASL sensor.yaml keys (OpenCV's "%YAML:1.0" directive first) with made-up values; the
+// real file is read in tests/realdata/io_realdata_test.cpp.
 const char* kEurocSensor = R"(%YAML:1.0
-# EuRoC ASL sensor.yaml layout, made-up values.
-sensor_type: camera
-comment: test camera
-
-# Body-to-camera extrinsic.
-T_BS:
-  cols: 4
-  rows: 4
-  data: [0.0000005, -0.9999995, 0.0, -0.02,
-         0.9999995, 0.0000005, 0.0, -0.065,
-         0.0, 0.0, 1.0000004, 0.01,
-         0.0, 0.0, 0.0, 1.0]
-
-# Intrinsics.
-rate_hz: 20
-resolution: [720, 480]
 camera_model: pinhole
-intrinsics: [450.5, 449.25, 370.75, 245.5] #fu, fv, cu, cv
+resolution: [320, 240]
+intrinsics: [300.0, 310.0, 161.5, 118.5]
 distortion_model: radial-tangential
-distortion_coefficients: [-0.25, 0.065, 0.0002, 1.5e-05]
+distortion_coefficients: [-0.1, 0.02, 0.001, -0.002]
+rate_hz: 15
+sensor_type: camera
+T_BS:
+  rows: 4
+  cols: 4
+  data: [0.0, 0.0, 1.0000004, 0.1,
+         -1.0, 0.0000005, 0.0, 0.2,
+         0.0000005, -0.9999995, 0.0, 0.3,
+         0.0, 0.0, 0.0, 1.0]
 )";
 
 TEST(Calibration, EurocSensorYaml) {
   auto c = load_calibration(write_file(testing::temp_dir() / "sensor.yaml", kEurocSensor));
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->format, "euroc-yaml");
-  EXPECT_EQ(c->camera.width(), 720);
-  EXPECT_DOUBLE_EQ(c->camera.fx(), 450.5);
-  EXPECT_DOUBLE_EQ(c->camera.cy(), 245.5);
-  EXPECT_DOUBLE_EQ(c->rate_hz, 20.0);
+  EXPECT_EQ(c->camera.width(), 320);
+  EXPECT_DOUBLE_EQ(c->camera.fx(), 300.0);
+  EXPECT_DOUBLE_EQ(c->camera.cy(), 118.5);
+  EXPECT_DOUBLE_EQ(c->rate_hz, 15.0);
   EXPECT_EQ(c->camera.model_name(), "radtan");
   ASSERT_TRUE(c->T_body_cam.has_value());
-  EXPECT_NEAR(c->T_body_cam->translation().y(), -0.065, 1e-12);
+  EXPECT_NEAR(c->T_body_cam->translation().y(), 0.2, 1e-12);
   // The rotation block is orthonormal to ~1e-6 in the file; from_matrix projects it.
   EXPECT_NEAR((c->T_body_cam->rotation() * c->T_body_cam->rotation().transpose() - Mat3::Identity()).norm(), 0, 1e-9);
 }
@@ -170,14 +166,11 @@ TEST(Calibration, OpenCvRationalTermsMustBeZero) {
   EXPECT_THAT(c.error().message, HasSubstr("coefficient 6"));
 }
 
+// OpenCV's calibration JSON keys (as MonoNav's demo_intrinsics.json) with made-up values.
 const char* kMonoNavJson = R"({
-  "RMS": 0.33,
-  "CameraMatrix": [[210.5, 0.0, 318.5],
-                   [0.0, 211.25, 252.5],
-                   [0.0, 0.0, 1.0]],
-  "DistortionCoefficients": [0.2, -0.21, 0.0007,
-                             0.0008, 0.048],
-  "ROI": [84, 71, 469, 350]
+  "CameraMatrix": [[180.0, 0.0, 160.25], [0.0, 181.5, 120.75], [0.0, 0.0, 1.0]],
+  "DistortionCoefficients": [0.15, -0.1, 0.002, 0.001, 0.03],
+  "RMS": 0.5
 })";
 
 TEST(Calibration, OpenCvJsonNeedsSizeHint) {
@@ -187,16 +180,16 @@ TEST(Calibration, OpenCvJsonNeedsSizeHint) {
   EXPECT_THAT(missing.error().message, HasSubstr(p.string()));
   EXPECT_THAT(missing.error().message, HasSubstr("image size"));
 
-  auto c = load_calibration(p, ImageSize{640, 480});
+  auto c = load_calibration(p, ImageSize{320, 240});
   ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->format, "opencv-json");
-  EXPECT_EQ(c->camera.width(), 640);
-  EXPECT_DOUBLE_EQ(c->camera.fx(), 210.5);
-  EXPECT_DOUBLE_EQ(c->camera.cy(), 252.5);
+  EXPECT_EQ(c->camera.width(), 320);
+  EXPECT_DOUBLE_EQ(c->camera.fx(), 180.0);
+  EXPECT_DOUBLE_EQ(c->camera.cy(), 120.75);
   const auto* rt = std::get_if<RadTanParams>(&c->camera.params());
   ASSERT_NE(rt, nullptr);
-  EXPECT_DOUBLE_EQ(rt->k1, 0.2);
-  EXPECT_DOUBLE_EQ(rt->k3, 0.048);
+  EXPECT_DOUBLE_EQ(rt->k1, 0.15);
+  EXPECT_DOUBLE_EQ(rt->k3, 0.03);
 }
 
 TEST(Calibration, PtamCameraCfgConvertsPixelCentre) {
@@ -259,12 +252,12 @@ TEST(Calibration, BadFilesNameFileLineAndField) {
       {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nT_body_cam: [1, 0, 0]\n", "T_body_cam: expected 16 numbers"},
       {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nT_body_cam: [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
        "T_body_cam: the 3x3 block is not a rotation"},
-      {"resolution: [720, 480]\nintrinsics: [.nan, 449.25, 370.75, 245.5]\n", ":2: intrinsics[0]: expected a finite number"},
-      {"resolution: [720, 480]\nintrinsics: [450.5, 449.25, 370.75]\n", ":2: intrinsics: expected 4 values"},
-      {"resolution: [720, 480]\nintrinsics: [-450.5, 449.25, 370.75, 245.5]\n", "fx: expected a finite positive focal length"},
-      {"resolution: [720, 480]\nintrinsics: [450.5, 449.25, 370.75, 245.5]\ndistortion_model: omni\n",
+      {"resolution: [320, 240]\nintrinsics: [.nan, 310.0, 161.5, 118.5]\n", ":2: intrinsics[0]: expected a finite number"},
+      {"resolution: [320, 240]\nintrinsics: [300.0, 310.0, 161.5]\n", ":2: intrinsics: expected 4 values"},
+      {"resolution: [320, 240]\nintrinsics: [-300.0, 310.0, 161.5, 118.5]\n", "fx: expected a finite positive focal length"},
+      {"resolution: [320, 240]\nintrinsics: [300.0, 310.0, 161.5, 118.5]\ndistortion_model: omni\n",
        ":3: distortion_model: expected radial-tangential"},
-      {"resolution: [720, 480]\nintrinsics: [450.5, 449.25, 370.75, 245.5]\nT_BS:\n  rows: 4\n  cols: 4\n  data: [1, 2]\n",
+      {"resolution: [320, 240]\nintrinsics: [300.0, 310.0, 161.5, 118.5]\nT_BS:\n  rows: 4\n  cols: 4\n  data: [1, 2]\n",
        "T_BS: data has 2 values, expected rows*cols = 16"},
       {"foo: 1\nbar: [1, 2]\n", "unknown calibration format"},
       {"just some text\n", "unknown calibration format"},
@@ -289,8 +282,8 @@ TEST(Calibration, SaveLoadRoundTripEveryModel) {
   const auto dir = testing::temp_dir();
   const std::vector<CameraParams> models = {
       PinholeParams{500.125, 501.5, 319.75, 239.25},
-      RadTanParams{450.5, 449.25, 370.75, 245.5, -0.25, 0.065, 0.0002, 1.5e-05, 0.001},
-      AtanParams{210.1, 211.2, 318.5, 252.5, 0.92345678901234},
+      RadTanParams{300.0, 310.0, 161.5, 118.5, -0.1, 0.02, 0.001, -0.002, 0.001},
+      AtanParams{205.5, 207.25, 322.0, 246.0, 0.92345678901234},
       EquidistantParams{300, 301, 320, 240, 0.1, -0.01, 0.002, -0.0003},
   };
   int i = 0;
