@@ -140,17 +140,13 @@ std::optional<PatchMatch> best_in_circle(const Template8& t, const cv::Mat& imag
   const std::size_t stride = image.step[0];
   const cv::Size size = image.size();
   const SearchCircle skip(how.skip_centre, how.skip_radius);
-  PatchMatch best{Corner{}, how.bound};
-  bool any = false;
+  PatchMatch best{Corner{}, how.bound};  // replaced only by a score below the bound
   corners.for_each_in_circle(centre, radius, [&](const Corner& c) {
     if (!patch_fits(size, c.x, c.y) || skip.contains(c)) return;
     const int s = zmssd_kernel(p, patch_top_left(image, c.x, c.y), stride);
-    if (s < best.score) {
-      best = {c, s};
-      any = true;
-    }
+    if (s < best.score) best = {c, s};
   });
-  if (!any) return std::nullopt;
+  if (best.score >= how.bound) return std::nullopt;
   return best;
 }
 

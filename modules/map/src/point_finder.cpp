@@ -56,39 +56,10 @@ std::optional<FoundPoint> accept(const image::PatchMatch& match, int level, cons
   return found;
 }
 
-}  // namespace
-
-std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
-                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
-                                     int search_level_override) {
-  const Vec2 src_pos = image::zero_to_level(point.source_uv, point.source_level);
-  std::optional<image::WarpedTemplate> tmpl;
-  if (search_level_override >= 0) {
-    tmpl = image::make_warped_template_at_level(source.pyramid, point.source_level, src_pos, pred.warp,
-                                                search_level_override);
-  } else {
-    tmpl = image::make_warped_template(source.pyramid, point.source_level, src_pos, pred.warp,
-                                       target.pyramid.num_levels());
-  }
-  if (!tmpl) return std::nullopt;
-  const int level = tmpl->search_level;
-  if (level >= target.corners.num_levels) return std::nullopt;
-  const Vec2 centre = image::zero_to_level(pred.uv, level);
-  const auto& img = target.pyramid.level(level);
-  const auto match = image::search_in_circle(tmpl->patch, img, target.corners.levels[static_cast<size_t>(level)],
-                                             centre, level_radius(radius_px, level), score_limit(tmpl->patch, config));
-  if (!match) return std::nullopt;
-  std::optional<image::SubPixOutcome> refined;
-  if (config.subpixel) refined = image::refine_subpixel_outcome(tmpl->patch, img, Vec2(match->pos.x, match->pos.y), config.subpix);
-  return accept(*match, level, refined, config);
-}
-
-std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
-                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
-                                     PointSearchCache& cache, std::uint64_t target_key, double refresh_limit) {
-  const auto level_choice = image::choose_search_level(pred.warp, point.source_level, target.pyramid.num_levels());
-  if (!level_choice) return std::nullopt;
-  const int level = *level_choice;
+// find_point on level `level`, through `cache` (see PointSearchCache).
+std::optional<FoundPoint> find_on_level(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                        const FrameFeatures& target, double radius_px, const FindConfig& config, int level,
+                                        PointSearchCache& cache, std::uint64_t target_key, double refresh_limit) {
   // The template: the cached one while its sampling matrix is within refresh_limit of this warp's.
   const bool same_source = cache.tmpl && cache.source == &source && cache.source_kf == point.source_kf &&
                            cache.source_level == point.source_level && cache.source_uv == point.source_uv &&
@@ -149,6 +120,29 @@ std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint&
   cache.refined = refined;
   if (!best) return std::nullopt;
   return accept(*best, level, refined, config);
+}
+
+}  // namespace
+
+std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
+                                     int search_level_override) {
+  int level = search_level_override;
+  if (level < 0) {
+    const auto choice = image::choose_search_level(pred.warp, point.source_level, target.pyramid.num_levels());
+    if (!choice) return std::nullopt;
+    level = *choice;
+  }
+  PointSearchCache none;  // nothing kept: a fresh template and a full search
+  return find_on_level(pred, point, source, target, radius_px, config, level, none, 0, 0.0);
+}
+
+std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
+                                     PointSearchCache& cache, std::uint64_t target_key, double refresh_limit) {
+  const auto level = image::choose_search_level(pred.warp, point.source_level, target.pyramid.num_levels());
+  if (!level) return std::nullopt;
+  return find_on_level(pred, point, source, target, radius_px, config, *level, cache, target_key, refresh_limit);
 }
 
 void set_patch_axes(const Camera& camera, const SE3& T_c_w, const Vec2& uv, const Vec3& p_c, MapPoint& point) {
