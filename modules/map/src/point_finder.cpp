@@ -37,14 +37,15 @@ int score_limit(const image::Template8& t, const FindConfig& config) {
   return max_score;
 }
 
-// A match below the limit at integer position `pos` of `level`, refined (or not) as `config` says.
-std::optional<FoundPoint> accept(const image::PatchMatch& match, int level, const std::optional<image::SubPixOutcome>& refined,
+// A match below the limit at integer position `pos` of `level`, with its refinement when
+// config.subpixel (then never null).
+std::optional<FoundPoint> accept(const image::PatchMatch& match, int level, const image::SubPixOutcome* refined,
                                  const FindConfig& config) {
   FoundPoint found;
   found.level = level;
   found.score = match.score;
   Vec2 pos(match.pos.x, match.pos.y);
-  if (config.subpixel) {
+  if (config.subpixel && refined) {
     found.subpix = refined->status;
     if (refined->status == image::SubPixStatus::kConverged) {
       pos = refined->result.pos;
@@ -119,7 +120,7 @@ std::optional<FoundPoint> find_on_level(const PredictedPoint& pred, const MapPoi
   cache.best = best;
   cache.refined = refined;
   if (!best) return std::nullopt;
-  return accept(*best, level, refined, config);
+  return accept(*best, level, cache.refined ? &*cache.refined : nullptr, config);
 }
 
 }  // namespace
