@@ -38,8 +38,9 @@ test-tsan: deps
 	@cmake --build --preset tsan -j$(JOBS) --target $(TSAN_TARGETS)
 	@ctest --preset tsan -j$(JOBS) -R '$(TSAN_TESTS)'
 
+# Every Google Benchmark executable; BENCH_ARGS go to each (e.g. --benchmark_filter=tum_fr1).
 bench: build
-	@scripts/bench.sh
+	@scripts/bench.sh $(BENCH_ARGS)
 
 clean:
 	rm -rf build
