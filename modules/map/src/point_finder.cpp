@@ -45,7 +45,8 @@ std::optional<FoundPoint> accept(const image::PatchMatch& match, int level, cons
   found.level = level;
   found.score = match.score;
   Vec2 pos(match.pos.x, match.pos.y);
-  if (config.subpixel && refined) {
+  AEROPTAM_CHECK(!config.subpixel || refined, "find_point: a match without its refinement");
+  if (config.subpixel) {
     found.subpix = refined->status;
     if (refined->status == image::SubPixStatus::kConverged) {
       pos = refined->result.pos;
@@ -126,16 +127,9 @@ std::optional<FoundPoint> find_on_level(const PredictedPoint& pred, const MapPoi
 }  // namespace
 
 std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
-                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
-                                     int search_level_override) {
-  int level = search_level_override;
-  if (level < 0) {
-    const auto choice = image::choose_search_level(pred.warp, point.source_level, target.pyramid.num_levels());
-    if (!choice) return std::nullopt;
-    level = *choice;
-  }
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config) {
   PointSearchCache none;  // nothing kept: a fresh template and a full search
-  return find_on_level(pred, point, source, target, radius_px, config, level, none, 0, 0.0);
+  return find_point(pred, point, source, target, radius_px, config, none, 0, 0.0);
 }
 
 std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,

@@ -58,6 +58,50 @@ TEST(FindPoint, EnergyGateRejectsALowContrastPatchThatOnlyLooksLikeNoise) {
   EXPECT_NEAR((hit->uv - Vec2(32, 32)).norm(), 0.0, 1e-9);
 }
 
+// The frame's image smoothed (Gaussian, sigma 1) and moved right by `dx` pixels (bilinear), with
+// the same one corner.
+FrameFeatures smoothed_shifted(const FrameFeatures& f, double dx) {
+  cv::Mat smooth, moved;
+  cv::GaussianBlur(f.pyramid.level(0), smooth, cv::Size(7, 7), 1.0);
+  const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, 0);
+  cv::warpAffine(smooth, moved, m, smooth.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  FrameFeatures out;
+  image::PyramidConfig pc;
+  pc.num_levels = 1;
+  EXPECT_TRUE(out.pyramid.assign(moved, pc).ok());
+  out.corners = f.corners;
+  return out;
+}
+
+TEST(FindPoint, AnUnrefinedMatchIsKeptAtItsCornerOrDroppedAsConfigured) {
+  // The target is the (smoothed) source moved 0.4 px right: the refinement converges there by default; with
+  // one iteration and an unreachable tolerance it does not, and keep_unrefined decides.
+  const FrameFeatures texture = textured_frame(3, 60.0);
+  const FrameFeatures source = smoothed_shifted(texture, 0.0);
+  const FrameFeatures target = smoothed_shifted(texture, 0.4);
+  FindConfig config;
+  const auto refined = find_point(at_centre(), point_at_centre(), source, target, 5.0, config);
+  ASSERT_TRUE(refined.has_value());
+  EXPECT_EQ(refined->subpix, image::SubPixStatus::kConverged);
+  EXPECT_NEAR(refined->uv.x(), 32.4, 0.1);  // (bilinear resampling of a texture: a few hundredths off)
+  EXPECT_NEAR(refined->uv.y(), 32.0, 0.1);
+  config.subpix.max_iterations = 1;
+  config.subpix.convergence_px = 1e-9;
+  config.keep_unrefined = true;
+  const auto kept = find_point(at_centre(), point_at_centre(), source, target, 5.0, config);
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_EQ(kept->subpix, image::SubPixStatus::kNotConverged);
+  EXPECT_EQ(kept->uv, Vec2(32, 32));  // the corner, not the unfinished iterate
+  config.keep_unrefined = false;
+  EXPECT_FALSE(find_point(at_centre(), point_at_centre(), source, target, 5.0, config).has_value());
+  // Refinement off: the corner, reported as kFlat.
+  config.subpixel = false;
+  const auto plain = find_point(at_centre(), point_at_centre(), source, target, 5.0, config);
+  ASSERT_TRUE(plain.has_value());
+  EXPECT_EQ(plain->subpix, image::SubPixStatus::kFlat);
+  EXPECT_EQ(plain->uv, Vec2(32, 32));
+}
+
 // A 96x96 random texture (seeded, smoothed a little) with a corner at every third pixel: many
 // candidates per search circle.
 FrameFeatures dense_frame(unsigned seed) {

@@ -58,11 +58,10 @@ struct FoundPoint {
 
 /// Searches `target` for a predicted point whose source patch lives in `source`, within
 /// `radius_px` level-0 pixels of the prediction (scaled to the search level, at least 2 level
-/// pixels). `search_level_override` >= 0 forces the level (coarse stage). nullopt when nothing
-/// scores below the maximum or the template cannot be built.
+/// pixels), on the level choose_search_level picks from the warp. nullopt when nothing scores
+/// below the maximum or the template cannot be built.
 std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
-                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
-                                     int search_level_override = -1);
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config);
 
 /// One map point's last template and last search, kept by the caller between find_point calls
 /// (PTAM keeps a PatchFinder per map point in its tracker). Value type; one per point; not
