@@ -95,7 +95,7 @@ int run_info(const InfoArgs& a) {
                           {"width", c.camera.width()}, {"height", c.camera.height()}, {"fx", c.camera.fx()},
                           {"fy", c.camera.fy()},   {"cx", c.camera.cx()}, {"cy", c.camera.cy()},
                           {"rate_hz", c.rate_hz},  {"has_T_body_cam", c.T_body_cam.has_value()},
-                          {"summary", io::describe(c.camera)}};
+                          {"shutter", io::shutter_name(c.shutter)}, {"summary", io::describe(c.camera)}};
     } else {
       j["calibration"] = nullptr;
     }
@@ -117,6 +117,7 @@ int run_info(const InfoArgs& a) {
     std::cout << fmt::format("calibration:  {} ({})\n", c.path, c.format);
     std::cout << fmt::format("camera:       {}\n", io::describe(c.camera));
     if (c.rate_hz > 0) std::cout << fmt::format("nominal rate: {} Hz\n", c.rate_hz);
+    if (c.shutter != io::Shutter::kUnknown) std::cout << fmt::format("shutter:      {}\n", io::shutter_name(c.shutter));
     if (c.T_body_cam) {
       const Vec3& p = c.T_body_cam->translation();
       std::cout << fmt::format("T_body_cam:   t = [{:.6f}, {:.6f}, {:.6f}] m\n", p.x(), p.y(), p.z());

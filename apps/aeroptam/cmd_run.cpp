@@ -343,6 +343,11 @@ int run(const RunArgs& a) {
   if (auto st = write_map(out / "map.ply", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   if (auto st = write_keyframes(out / "keyframes.txt", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   const auto stats = (*sys)->mapper_stats();
+  // An input that ended before the map existed is a failed run: run.json says why, as the exit does.
+  if (error.empty() && init_frame < 0) {
+    error = fmt::format("{}: the input ended after {} frames without initialising the map (last status: {})", a.input,
+                        frames, last_message.empty() ? "none" : last_message);
+  }
   nlohmann::json skipped_json = nlohmann::json::array();
   for (const auto& s : source.skipped()) skipped_json.push_back({{"index", s.index}, {"name", s.name}, {"reason", s.reason}});
   nlohmann::json summary = {
@@ -418,6 +423,13 @@ int run(const RunArgs& a) {
                              eval::percentile(tracking_ms, 0.95), wall)
               << "outputs in " << out.string() << "\n"
               << "report: " << (out / "report.html").string() << "\n";
+    if (opened->calibration->shutter == io::Shutter::kRolling && cfg.tracker.rolling_shutter_readout_s == 0.0) {
+      std::cout << fmt::format(
+          "note: {} declares a rolling shutter; it was tracked with one pose per image (tracker.rolling_shutter_readout_s: 0). "
+          "Its readout time, in a config, models the rows' exposure times (config/cameras/kinect_v1_rgb.yaml: the TUM "
+          "sequences' Kinect v1)\n",
+          opened->calibration->path);
+    }
   }
   if (gcs) {
     // The operator inspects the final map until Ctrl-C (or SIGTERM).
@@ -427,10 +439,6 @@ int run(const RunArgs& a) {
     gcs->stop();
   }
   if (!error.empty()) return fail(error);
-  if (init_frame < 0) {
-    return fail(fmt::format("{}: the input ended after {} frames without initialising the map (last status: {})",
-                            a.input, frames, last_message.empty() ? "none" : last_message));
-  }
   return 0;
 }
 

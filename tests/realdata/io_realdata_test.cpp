@@ -52,6 +52,7 @@ struct CalibYaml {
   int width = 0, height = 0;
   double fx = 0, fy = 0, cx = 0, cy = 0, rate_hz = 0;
   std::string model;  // our model name: the distortion model, "pinhole" when there is none
+  std::string shutter = "unknown";  // the first word of `shutter`, when there is one
 };
 CalibYaml read_calib_yaml(const fs::path& p) {
   const YAML::Node n = YAML::LoadFile(p.string());
@@ -65,6 +66,10 @@ CalibYaml read_calib_yaml(const fs::path& p) {
   c.rate_hz = n["rate_hz"].as<double>();
   const std::string d = n["distortion_model"].as<std::string>();
   c.model = d == "none" ? n["camera_model"].as<std::string>() : d;
+  if (n["shutter"]) {
+    const std::string text = n["shutter"].as<std::string>();
+    c.shutter = text.substr(0, text.find(' '));
+  }
   return c;
 }
 
@@ -89,6 +94,7 @@ TEST_P(EverySequence, ReadsAllFramesCalibrationAndGroundTruth) {
   EXPECT_DOUBLE_EQ(calib.camera.cy(), want.cy);
   EXPECT_EQ(calib.camera.model_name(), want.model);
   EXPECT_DOUBLE_EQ(calib.rate_hz, want.rate_hz);
+  EXPECT_EQ(shutter_name(calib.shutter), want.shutter);
 
   FrameSource& src = *opened->source;
   EXPECT_EQ(src.kind(), e.kind);

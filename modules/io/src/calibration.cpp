@@ -490,6 +490,19 @@ Result<Calibration> read_sequence_yaml(const YamlDoc& d) {
     calib.T_body_cam = *T;
     break;
   }
+  if (d.has("shutter")) {
+    auto text = d.text("shutter");
+    if (!text) return text.error();
+    // The first word; the rest is a remark ("rolling (analog CMOS FPV camera)").
+    const std::string word = text->substr(0, text->find_first_of(" \t("));
+    if (word == "global") {
+      calib.shutter = Shutter::kGlobal;
+    } else if (word == "rolling") {
+      calib.shutter = Shutter::kRolling;
+    } else if (word != "unknown") {
+      return d.error(d.root["shutter"], "shutter", "expected global, rolling or unknown, got '" + *text + "'");
+    }
+  }
   return calib;
 }
 
@@ -599,6 +612,7 @@ Status save_calib_yaml(const std::filesystem::path& path, const Calibration& cal
   out << "distortion_model: " << m.name << "\n";
   out << "distortion_coeffs: " << list(m.coeffs, false) << "\n";
   out << "rate_hz: " << detail::shortest(calib.rate_hz) << "\n";
+  if (calib.shutter != Shutter::kUnknown) out << "shutter: " << shutter_name(calib.shutter) << "\n";
   if (calib.T_body_cam) {
     const Mat4 T = calib.T_body_cam->matrix();
     std::vector<double> v;
@@ -608,6 +622,15 @@ Status save_calib_yaml(const std::filesystem::path& path, const Calibration& cal
     out << "T_body_cam: " << list(v, false) << "\n";
   }
   return write_text_atomic(path, out.str());
+}
+
+const char* shutter_name(Shutter s) {
+  switch (s) {
+    case Shutter::kGlobal: return "global";
+    case Shutter::kRolling: return "rolling";
+    case Shutter::kUnknown: break;
+  }
+  return "unknown";
 }
 
 std::string describe(const Camera& camera) {

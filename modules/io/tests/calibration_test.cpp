@@ -1,5 +1,6 @@
 #include "aeroptam/io/calibration.hpp"
 
+#include <array>
 #include <fstream>
 #include <variant>
 
@@ -32,6 +33,7 @@ distortion_model: radtan   # k1 k2 p1 p2
 distortion_coeffs: [-0.1, 0.02, 0.001, -0.002]
 rate_hz: 15
 color: mono8
+shutter: rolling (a remark after the word)
 T_body_cam0: [0.0, -1.0, 0.0, 0.1,
               1.0,  0.0, 0.0, 0.2,
               0.0,  0.0, 1.0, 0.3,
@@ -51,6 +53,7 @@ TEST(Calibration, SequenceYamlRadtanWithExtrinsic) {
   EXPECT_DOUBLE_EQ(c->camera.cx(), 161.5);
   EXPECT_DOUBLE_EQ(c->camera.cy(), 118.5);
   EXPECT_DOUBLE_EQ(c->rate_hz, 15.0);
+  EXPECT_EQ(c->shutter, Shutter::kRolling);
   const auto* rt = std::get_if<RadTanParams>(&c->camera.params());
   ASSERT_NE(rt, nullptr);
   EXPECT_DOUBLE_EQ(rt->k1, -0.1);
@@ -73,19 +76,22 @@ TEST(Calibration, SequenceYamlNoneAtanEquidistant) {
   EXPECT_TRUE(std::holds_alternative<PinholeParams>(none->camera.params()));
   EXPECT_DOUBLE_EQ(none->rate_hz, 0.0);
   EXPECT_FALSE(none->T_body_cam.has_value());
+  EXPECT_EQ(none->shutter, Shutter::kUnknown);  // not said
 
   auto atan = load_calibration(write_file(dir / "b.yaml",
                                           "width: 320\nheight: 240\nfx: 200\nfy: 200\ncx: 160\ncy: 120\n"
-                                          "distortion_model: fov\ndistortion_coeffs: [0.93]\n"));
+                                          "distortion_model: fov\ndistortion_coeffs: [0.93]\nshutter: global   # a comment\n"));
   ASSERT_TRUE(atan.ok()) << atan.error().message;
+  EXPECT_EQ(atan->shutter, Shutter::kGlobal);
   const auto* a = std::get_if<AtanParams>(&atan->camera.params());
   ASSERT_NE(a, nullptr);
   EXPECT_DOUBLE_EQ(a->w, 0.93);
 
   auto eq = load_calibration(write_file(dir / "c.yaml",
                                         "width: 320\nheight: 240\nfx: 200\nfy: 200\ncx: 160\ncy: 120\n"
-                                        "distortion_model: equidistant\ndistortion_coeffs: [0.1, -0.01, 0.002, -0.0003]\n"));
+                                        "distortion_model: equidistant\ndistortion_coeffs: [0.1, -0.01, 0.002, -0.0003]\nshutter: unknown\n"));
   ASSERT_TRUE(eq.ok()) << eq.error().message;
+  EXPECT_EQ(eq->shutter, Shutter::kUnknown);
   const auto* e = std::get_if<EquidistantParams>(&eq->camera.params());
   ASSERT_NE(e, nullptr);
   EXPECT_DOUBLE_EQ(e->k4, -0.0003);
@@ -252,6 +258,8 @@ TEST(Calibration, BadFilesNameFileLineAndField) {
       {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nT_body_cam: [1, 0, 0]\n", "T_body_cam: expected 16 numbers"},
       {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nT_body_cam: [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
        "T_body_cam: the 3x3 block is not a rotation"},
+      {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nshutter: electronic\n", ":8: shutter: expected global, rolling or unknown, got 'electronic'"},
+      {base + "fx: 500\nfy: 500\ncx: 320\ncy: 240\nshutter: [rolling]\n", ":8: shutter: expected a string"},
       {"resolution: [320, 240]\nintrinsics: [.nan, 310.0, 161.5, 118.5]\n", ":2: intrinsics[0]: expected a finite number"},
       {"resolution: [320, 240]\nintrinsics: [300.0, 310.0, 161.5]\n", ":2: intrinsics: expected 4 values"},
       {"resolution: [320, 240]\nintrinsics: [-300.0, 310.0, 161.5, 118.5]\n", "fx: expected a finite positive focal length"},
@@ -292,6 +300,7 @@ TEST(Calibration, SaveLoadRoundTripEveryModel) {
     ASSERT_TRUE(cam.ok()) << cam.error().message;
     Calibration calib{*cam, 25.5, std::nullopt, "test", ""};
     if (i == 1) calib.T_body_cam = SE3(SO3::exp(Vec3(0.1, -0.2, 0.3)), Vec3(0.01, -0.02, 0.03));
+    calib.shutter = std::array{Shutter::kUnknown, Shutter::kRolling, Shutter::kGlobal, Shutter::kRolling}[static_cast<std::size_t>(i)];
     const auto p = dir / ("calib" + std::to_string(i++) + ".yaml");
     ASSERT_TRUE(save_calib_yaml(p, calib, "first note\nsecond note").ok());
     EXPECT_FALSE(std::filesystem::exists(p.string() + ".tmp"));
@@ -305,6 +314,7 @@ TEST(Calibration, SaveLoadRoundTripEveryModel) {
     EXPECT_EQ(back->camera.cx(), cam->cx());
     EXPECT_EQ(back->camera.cy(), cam->cy());
     EXPECT_EQ(back->rate_hz, 25.5);
+    EXPECT_EQ(back->shutter, calib.shutter);
     EXPECT_EQ(describe(back->camera), describe(cam.value()));
     // Same projection everywhere means the same distortion coefficients.
     const Vec3 p_c(0.3, -0.2, 1.0);

@@ -30,7 +30,8 @@
 //                    pinhole, width, height, fx, fy, cx, cy, distortion_model none | radtan (OpenCV
 //                    order k1 k2 p1 p2 [k3]) | equidistant (k1..k4) | atan (alias fov: [w]),
 //                    distortion_coeffs, rate_hz, optional T_body_cam (T_body_cam0 accepted): 16
-//                    numbers, row-major, p_body = T_body_cam p_cam.
+//                    numbers, row-major, p_body = T_body_cam p_cam, optional shutter: global |
+//                    rolling | unknown (the first word; the rest of the value is a remark).
 // Radtan coefficients beyond k3 (OpenCV's rational / thin-prism terms) must be zero.
 //
 // Errors are one line: "<file>:<line>: <field>: <what was expected>" (line when known).
@@ -51,6 +52,15 @@ struct ImageSize {
   bool operator==(const ImageSize&) const = default;
 };
 
+/// How the sensor exposes its rows, as the calibration file declares it.
+enum class Shutter {
+  kUnknown,  ///< not said (every format but calib.yaml's `shutter`)
+  kGlobal,   ///< all rows at once
+  kRolling,  ///< row after row (tracker.rolling_shutter_readout_s models it)
+};
+/// "unknown", "global", "rolling".
+const char* shutter_name(Shutter s);
+
 /// A loaded calibration.
 struct Calibration {
   Camera camera;
@@ -63,6 +73,7 @@ struct Calibration {
   std::string format;
   /// The file it came from.
   std::string path;
+  Shutter shutter = Shutter::kUnknown;
 };
 
 /// Reads a calibration file, detecting its format from the content. size_hint supplies the image

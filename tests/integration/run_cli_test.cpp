@@ -1,0 +1,185 @@
+// `aeroptam run` as a user runs it: the outputs of a short simulated flight, deterministic
+// reruns, the effective config loaded back, the rolling-shutter note, and bad input ending with
+// one error line with what was tracked written out.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "aeroptam/testing/cli.hpp"
+#include "aeroptam/testing/data.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using aeroptam::testing::CliRun;
+using aeroptam::testing::one_error_line;
+using aeroptam::testing::slurp;
+
+CliRun run(const std::string& args, const fs::path& dir) { return aeroptam::testing::run_cli(args, dir); }
+// The path quoted for the shell (appended piecewise: GCC 12's -Wrestrict misfires on "'" + s + "'").
+std::string q(const fs::path& p) {
+  std::string s(1, '\'');
+  s += p.string();
+  s += '\'';
+  return s;
+}
+
+// A 3 s normal-light flight at 320x180 (the map initialises after about 1 s), rendered once per
+// test binary run into its own temporary folder.
+const fs::path& flight() {
+  static const fs::path seq = [] {
+    const fs::path dir = aeroptam::testing::temp_dir();
+    const CliRun r = run("simulate --light normal --size 320x180 --frames 90 --quiet --out " + q(dir / "flight"), dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return dir / "flight";
+  }();
+  return seq;
+}
+
+std::vector<std::string> data_lines(const fs::path& p) {
+  std::vector<std::string> out;
+  std::istringstream in(slurp(p));
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#') out.push_back(line);
+  return out;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  const std::string text = slurp(p);
+  auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  EXPECT_FALSE(j.is_discarded()) << p << ": " << text;
+  return j;
+}
+
+TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
+  AEROPTAM_REQUIRE_BIN();
+  const fs::path dir = aeroptam::testing::temp_dir();
+  const CliRun r = run("run " + q(flight()) + " --out " + q(dir / "a") + " --deterministic", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"trajectory.txt", "frames.csv", "map.ply", "keyframes.txt", "config.yaml", "run.json",
+                        "obstacles.jsonl", "warnings.jsonl", "report.html"})
+    EXPECT_TRUE(fs::exists(dir / "a" / f)) << f;
+
+  const nlohmann::json j = read_json(dir / "a" / "run.json");
+  EXPECT_EQ(j["frames"], 90);
+  EXPECT_EQ(j["error"], "");
+  const int tracked = j["tracked_frames"];
+  const int posed = j["posed_frames"];
+  EXPECT_GT(tracked, 45);  // initialised within about 1 s of the 3
+  EXPECT_NEAR(j["tracked_fraction"].get<double>(), tracked / 90.0, 1e-12);
+  EXPECT_GE(j["init_frame"].get<int>(), 0);
+  EXPECT_GE(j["keyframes"].get<int>(), 2);
+  EXPECT_GT(j["map_points"].get<int>(), 50);
+  EXPECT_EQ(j["relocalisations"], 0);
+  for (const char* k : {"median", "p95", "max"}) EXPECT_GT(j["tracking_ms"][k].get<double>(), 0.0) << k;
+  EXPECT_GT(j["wall_s"].get<double>(), 0.0);
+
+  // Every line of trajectory.txt is a frame of the input, at its timestamp, in order.
+  std::set<long long> input_us;
+  for (const auto& line : data_lines(flight() / "frames.txt")) input_us.insert(std::llround(std::stod(line) * 1e6));
+  const auto traj = data_lines(dir / "a" / "trajectory.txt");
+  EXPECT_EQ(static_cast<int>(traj.size()), posed);
+  long long previous = -1;
+  for (const auto& line : traj) {
+    std::istringstream in(line);
+    double t = 0, v = 0;
+    int fields = 0;
+    in >> t;
+    while (in >> v) ++fields;
+    EXPECT_EQ(fields, 7) << line;  // tx ty tz qx qy qz qw
+    const long long us = std::llround(t * 1e6);
+    EXPECT_TRUE(input_us.count(us)) << "not an input timestamp: " << line;
+    EXPECT_GT(us, previous) << line;
+    previous = us;
+  }
+  EXPECT_EQ(data_lines(dir / "a" / "frames.csv").size(), 91u);  // header + one row per frame
+
+  // Deterministic: a second run, and a run with the written effective config, give the same poses.
+  const CliRun again = run("run " + q(flight()) + " --out " + q(dir / "b") + " --deterministic --quiet", dir);
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(slurp(dir / "a" / "trajectory.txt"), slurp(dir / "b" / "trajectory.txt"));
+  const CliRun loaded = run("run " + q(flight()) + " --out " + q(dir / "c") + " --deterministic --quiet --config " +
+                                q(dir / "a" / "config.yaml"),
+                            dir);
+  ASSERT_EQ(loaded.code, 0) << loaded.err;
+  EXPECT_EQ(slurp(dir / "a" / "trajectory.txt"), slurp(dir / "c" / "trajectory.txt"));
+  EXPECT_EQ(slurp(dir / "a" / "config.yaml"), slurp(dir / "c" / "config.yaml"));
+}
+
+TEST(RunCli, ACalibrationThatDeclaresARollingShutterGetsANoteUnlessAReadoutIsSet) {
+  AEROPTAM_REQUIRE_BIN();
+  const fs::path dir = aeroptam::testing::temp_dir();
+  // The simulator's calib.yaml says `shutter: global`; the same camera declared rolling.
+  const std::string calib = slurp(flight() / "calib.yaml");
+  const std::string global = "shutter: global";
+  const auto at = calib.find(global);
+  ASSERT_NE(at, std::string::npos) << calib;
+  std::ofstream(dir / "rolling.yaml") << calib.substr(0, at) << "shutter: rolling (a remark)" << calib.substr(at + global.size());
+  const std::string base = "run " + q(flight()) + " --deterministic --max-frames 40 --calib " + q(dir / "rolling.yaml");
+  const CliRun noted = run(base + " --out " + q(dir / "a"), dir);
+  ASSERT_EQ(noted.code, 0) << noted.err;
+  EXPECT_NE(noted.out.find("declares a rolling shutter"), std::string::npos) << noted.out;
+  EXPECT_NE(noted.out.find("rolling.yaml"), std::string::npos) << noted.out;
+  std::ofstream(dir / "readout.yaml") << "tracker:\n  rolling_shutter_readout_s: 0.005\n";
+  const CliRun quiet = run(base + " --out " + q(dir / "b") + " --config " + q(dir / "readout.yaml"), dir);
+  ASSERT_EQ(quiet.code, 0) << quiet.err;
+  EXPECT_EQ(quiet.out.find("rolling shutter"), std::string::npos) << quiet.out;
+  // Declared global: no note.
+  const CliRun plain = run("run " + q(flight()) + " --deterministic --max-frames 40 --out " + q(dir / "c"), dir);
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  EXPECT_EQ(plain.out.find("rolling shutter"), std::string::npos) << plain.out;
+}
+
+TEST(RunCli, BadInputEndsWithOneErrorLineAndWhatWasTrackedWrittenOut) {
+  AEROPTAM_REQUIRE_BIN();
+  const fs::path dir = aeroptam::testing::temp_dir();
+
+  // Too short to initialise: the error names the input and the frames; the outputs are written,
+  // and run.json says the same.
+  const CliRun short_run = run("run " + q(flight()) + " --out " + q(dir / "short") + " --deterministic --max-frames 10", dir);
+  EXPECT_TRUE(one_error_line(short_run, {"the input ended after 10 frames without initialising the map"}));
+  const nlohmann::json j = read_json(dir / "short" / "run.json");
+  EXPECT_EQ(j["frames"], 10);
+  EXPECT_EQ(j["init_frame"], -1);
+  EXPECT_NE(j["error"].get<std::string>().find("without initialising"), std::string::npos) << j.dump();
+  EXPECT_EQ(data_lines(dir / "short" / "frames.csv").size(), 11u);
+  for (const char* f : {"trajectory.txt", "config.yaml", "map.ply", "keyframes.txt", "report.html"})
+    EXPECT_TRUE(fs::exists(dir / "short" / f)) << f;
+
+  // A calibration that does not fit the images: the image, its size and the calibration's.
+  std::string calib = slurp(flight() / "calib.yaml");
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"width: 320", "width: 640"}, {"height: 180", "height: 480"}}) {
+    const auto at = calib.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    calib = calib.substr(0, at) + to + calib.substr(at + from.size());
+  }
+  std::ofstream(dir / "big.yaml") << calib;
+  const CliRun big = run("run " + q(flight()) + " --out " + q(dir / "big") + " --calib " + q(dir / "big.yaml"), dir);
+  EXPECT_TRUE(one_error_line(big, {"000000.png", "320x180", "640x480", "big.yaml"}));
+  EXPECT_TRUE(fs::exists(dir / "big" / "run.json"));
+
+  // No calibration next to the input.
+  fs::create_directories(dir / "nocalib");
+  fs::copy_file(flight() / "frames.txt", dir / "nocalib" / "frames.txt");
+  const CliRun nocalib = run("run " + q(dir / "nocalib") + " --out " + q(dir / "nc"), dir);
+  EXPECT_TRUE(one_error_line(nocalib, {"nocalib", "no calibration found"}));
+
+  // A bad config value: the file and the field.
+  std::ofstream(dir / "bad.yaml") << "tracker:\n  fine_max_points: 5\n";
+  const CliRun bad = run("run " + q(flight()) + " --out " + q(dir / "bc") + " --config " + q(dir / "bad.yaml"), dir);
+  EXPECT_TRUE(one_error_line(bad, {"bad.yaml", "fine_max_points", "at least 10"}));
+
+  // A missing input.
+  const CliRun missing = run("run " + q(dir / "does_not_exist") + " --out " + q(dir / "m"), dir);
+  EXPECT_TRUE(one_error_line(missing, {"does_not_exist", "no such file"}));
+}
+
+}  // namespace
