@@ -343,11 +343,12 @@ int run(const RunArgs& a) {
   if (auto st = write_map(out / "map.ply", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   if (auto st = write_keyframes(out / "keyframes.txt", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   const auto stats = (*sys)->mapper_stats();
-  // An input that ended before the map existed is a failed run: run.json says why, as the exit does.
-  if (error.empty() && init_frame < 0) {
-    error = fmt::format("{}: the input ended after {} frames without initialising the map (last status: {})", a.input,
-                        frames, last_message.empty() ? "none" : last_message);
-  }
+  // An input that ended before the map existed is a failed run: run.json says why, as the exit
+  // does, unless an earlier error (the frames, a file) explains the run.
+  const std::string not_initialised =
+      init_frame >= 0 ? std::string()
+                      : fmt::format("{}: the input ended after {} frames without initialising the map (last status: {})",
+                                    a.input, frames, last_message.empty() ? "none" : last_message);
   nlohmann::json skipped_json = nlohmann::json::array();
   for (const auto& s : source.skipped()) skipped_json.push_back({{"index", s.index}, {"name", s.name}, {"reason", s.reason}});
   nlohmann::json summary = {
@@ -374,7 +375,7 @@ int run(const RunArgs& a) {
                   {"refound", stats.refound}}},
       {"last_message", last_message},
       {"interrupted", interrupted},
-      {"error", error},
+      {"error", error.empty() ? not_initialised : error},
   };
   if (auto st = io::write_json_atomic(out / "run.json", summary); !st && error.empty()) error = st.error().message;
 
@@ -438,7 +439,8 @@ int run(const RunArgs& a) {
     while (!g_interrupted) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     gcs->stop();
   }
-  if (!error.empty()) return fail(error);
+  if (!error.empty()) return fail(error);  // a file that could not be written comes first
+  if (!not_initialised.empty()) return fail(not_initialised);
   return 0;
 }
 

@@ -20,36 +20,19 @@ namespace fs = std::filesystem;
 namespace {
 
 using aeroptam::testing::CliRun;
+using aeroptam::testing::data_lines;
 using aeroptam::testing::one_error_line;
 using aeroptam::testing::slurp;
 
 CliRun run(const std::string& args, const fs::path& dir) { return aeroptam::testing::run_cli(args, dir); }
-// The path quoted for the shell (appended piecewise: GCC 12's -Wrestrict misfires on "'" + s + "'").
-std::string q(const fs::path& p) {
-  std::string s(1, '\'');
-  s += p.string();
-  s += '\'';
-  return s;
-}
+std::string q(const fs::path& p) { return aeroptam::testing::shell_quote(p.string()); }
 
-// A 3 s normal-light flight at 320x180 (the map initialises after about 1 s), rendered once per
-// test binary run into its own temporary folder.
-const fs::path& flight() {
-  static const fs::path seq = [] {
-    const fs::path dir = aeroptam::testing::temp_dir();
-    const CliRun r = run("simulate --light normal --size 320x180 --frames 90 --quiet --out " + q(dir / "flight"), dir);
-    EXPECT_EQ(r.code, 0) << r.err;
-    return dir / "flight";
-  }();
-  return seq;
-}
-
-std::vector<std::string> data_lines(const fs::path& p) {
-  std::vector<std::string> out;
-  std::istringstream in(slurp(p));
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty() && line[0] != '#') out.push_back(line);
-  return out;
+// A 3 s normal-light flight at 320x180 (the map initialises after about 1 s), rendered into the
+// test's own folder.
+fs::path render_flight(const fs::path& dir) {
+  const CliRun r = run("simulate --light normal --size 320x180 --frames 90 --quiet --out " + q(dir / "flight"), dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  return dir / "flight";
 }
 
 nlohmann::json read_json(const fs::path& p) {
@@ -62,7 +45,8 @@ nlohmann::json read_json(const fs::path& p) {
 TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
   AEROPTAM_REQUIRE_BIN();
   const fs::path dir = aeroptam::testing::temp_dir();
-  const CliRun r = run("run " + q(flight()) + " --out " + q(dir / "a") + " --deterministic", dir);
+  const fs::path flight = render_flight(dir);
+  const CliRun r = run("run " + q(flight) + " --out " + q(dir / "a") + " --deterministic", dir);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"trajectory.txt", "frames.csv", "map.ply", "keyframes.txt", "config.yaml", "run.json",
                         "obstacles.jsonl", "warnings.jsonl", "report.html"})
@@ -84,7 +68,7 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
 
   // Every line of trajectory.txt is a frame of the input, at its timestamp, in order.
   std::set<long long> input_us;
-  for (const auto& line : data_lines(flight() / "frames.txt")) input_us.insert(std::llround(std::stod(line) * 1e6));
+  for (const auto& line : data_lines(flight / "frames.txt")) input_us.insert(std::llround(std::stod(line) * 1e6));
   const auto traj = data_lines(dir / "a" / "trajectory.txt");
   EXPECT_EQ(static_cast<int>(traj.size()), posed);
   long long previous = -1;
@@ -102,11 +86,17 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
   }
   EXPECT_EQ(data_lines(dir / "a" / "frames.csv").size(), 91u);  // header + one row per frame
 
+  // aeroptam info reads the same input: 90 frames and the simulator's declared global shutter.
+  const CliRun info = run("info " + q(flight), dir);
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("frames:       90 of 320x180"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("shutter:      global"), std::string::npos) << info.out;
+
   // Deterministic: a second run, and a run with the written effective config, give the same poses.
-  const CliRun again = run("run " + q(flight()) + " --out " + q(dir / "b") + " --deterministic --quiet", dir);
+  const CliRun again = run("run " + q(flight) + " --out " + q(dir / "b") + " --deterministic --quiet", dir);
   ASSERT_EQ(again.code, 0) << again.err;
   EXPECT_EQ(slurp(dir / "a" / "trajectory.txt"), slurp(dir / "b" / "trajectory.txt"));
-  const CliRun loaded = run("run " + q(flight()) + " --out " + q(dir / "c") + " --deterministic --quiet --config " +
+  const CliRun loaded = run("run " + q(flight) + " --out " + q(dir / "c") + " --deterministic --quiet --config " +
                                 q(dir / "a" / "config.yaml"),
                             dir);
   ASSERT_EQ(loaded.code, 0) << loaded.err;
@@ -117,13 +107,14 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
 TEST(RunCli, ACalibrationThatDeclaresARollingShutterGetsANoteUnlessAReadoutIsSet) {
   AEROPTAM_REQUIRE_BIN();
   const fs::path dir = aeroptam::testing::temp_dir();
+  const fs::path flight = render_flight(dir);
   // The simulator's calib.yaml says `shutter: global`; the same camera declared rolling.
-  const std::string calib = slurp(flight() / "calib.yaml");
+  const std::string calib = slurp(flight / "calib.yaml");
   const std::string global = "shutter: global";
   const auto at = calib.find(global);
   ASSERT_NE(at, std::string::npos) << calib;
   std::ofstream(dir / "rolling.yaml") << calib.substr(0, at) << "shutter: rolling (a remark)" << calib.substr(at + global.size());
-  const std::string base = "run " + q(flight()) + " --deterministic --max-frames 40 --calib " + q(dir / "rolling.yaml");
+  const std::string base = "run " + q(flight) + " --deterministic --max-frames 40 --calib " + q(dir / "rolling.yaml");
   const CliRun noted = run(base + " --out " + q(dir / "a"), dir);
   ASSERT_EQ(noted.code, 0) << noted.err;
   EXPECT_NE(noted.out.find("declares a rolling shutter"), std::string::npos) << noted.out;
@@ -133,7 +124,7 @@ TEST(RunCli, ACalibrationThatDeclaresARollingShutterGetsANoteUnlessAReadoutIsSet
   ASSERT_EQ(quiet.code, 0) << quiet.err;
   EXPECT_EQ(quiet.out.find("rolling shutter"), std::string::npos) << quiet.out;
   // Declared global: no note.
-  const CliRun plain = run("run " + q(flight()) + " --deterministic --max-frames 40 --out " + q(dir / "c"), dir);
+  const CliRun plain = run("run " + q(flight) + " --deterministic --max-frames 40 --out " + q(dir / "c"), dir);
   ASSERT_EQ(plain.code, 0) << plain.err;
   EXPECT_EQ(plain.out.find("rolling shutter"), std::string::npos) << plain.out;
 }
@@ -141,10 +132,11 @@ TEST(RunCli, ACalibrationThatDeclaresARollingShutterGetsANoteUnlessAReadoutIsSet
 TEST(RunCli, BadInputEndsWithOneErrorLineAndWhatWasTrackedWrittenOut) {
   AEROPTAM_REQUIRE_BIN();
   const fs::path dir = aeroptam::testing::temp_dir();
+  const fs::path flight = render_flight(dir);
 
   // Too short to initialise: the error names the input and the frames; the outputs are written,
   // and run.json says the same.
-  const CliRun short_run = run("run " + q(flight()) + " --out " + q(dir / "short") + " --deterministic --max-frames 10", dir);
+  const CliRun short_run = run("run " + q(flight) + " --out " + q(dir / "short") + " --deterministic --max-frames 10", dir);
   EXPECT_TRUE(one_error_line(short_run, {"the input ended after 10 frames without initialising the map"}));
   const nlohmann::json j = read_json(dir / "short" / "run.json");
   EXPECT_EQ(j["frames"], 10);
@@ -155,26 +147,26 @@ TEST(RunCli, BadInputEndsWithOneErrorLineAndWhatWasTrackedWrittenOut) {
     EXPECT_TRUE(fs::exists(dir / "short" / f)) << f;
 
   // A calibration that does not fit the images: the image, its size and the calibration's.
-  std::string calib = slurp(flight() / "calib.yaml");
+  std::string calib = slurp(flight / "calib.yaml");
   for (const auto& [from, to] : {std::pair<std::string, std::string>{"width: 320", "width: 640"}, {"height: 180", "height: 480"}}) {
     const auto at = calib.find(from);
     ASSERT_NE(at, std::string::npos) << from;
     calib = calib.substr(0, at) + to + calib.substr(at + from.size());
   }
   std::ofstream(dir / "big.yaml") << calib;
-  const CliRun big = run("run " + q(flight()) + " --out " + q(dir / "big") + " --calib " + q(dir / "big.yaml"), dir);
+  const CliRun big = run("run " + q(flight) + " --out " + q(dir / "big") + " --calib " + q(dir / "big.yaml"), dir);
   EXPECT_TRUE(one_error_line(big, {"000000.png", "320x180", "640x480", "big.yaml"}));
   EXPECT_TRUE(fs::exists(dir / "big" / "run.json"));
 
   // No calibration next to the input.
   fs::create_directories(dir / "nocalib");
-  fs::copy_file(flight() / "frames.txt", dir / "nocalib" / "frames.txt");
+  fs::copy_file(flight / "frames.txt", dir / "nocalib" / "frames.txt");
   const CliRun nocalib = run("run " + q(dir / "nocalib") + " --out " + q(dir / "nc"), dir);
   EXPECT_TRUE(one_error_line(nocalib, {"nocalib", "no calibration found"}));
 
   // A bad config value: the file and the field.
   std::ofstream(dir / "bad.yaml") << "tracker:\n  fine_max_points: 5\n";
-  const CliRun bad = run("run " + q(flight()) + " --out " + q(dir / "bc") + " --config " + q(dir / "bad.yaml"), dir);
+  const CliRun bad = run("run " + q(flight) + " --out " + q(dir / "bc") + " --config " + q(dir / "bad.yaml"), dir);
   EXPECT_TRUE(one_error_line(bad, {"bad.yaml", "fine_max_points", "at least 10"}));
 
   // A missing input.

@@ -22,17 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-/// The non-comment, non-blank lines of a text file, read independently of the io module.
-std::vector<std::string> data_lines(const fs::path& p) {
-  std::vector<std::string> out;
-  std::ifstream in(p);
-  for (std::string l; std::getline(in, l);) {
-    if (!l.empty() && l.back() == '\r') l.pop_back();
-    if (l.empty() || l[0] == '#') continue;
-    out.push_back(l);
-  }
-  return out;
-}
+using aeroptam::testing::data_lines;
 double first_number(const std::string& line) { return std::stod(line.substr(0, line.find_first_of(" ,"))); }
 
 struct Expected {
@@ -68,7 +58,7 @@ CalibYaml read_calib_yaml(const fs::path& p) {
   c.model = d == "none" ? n["camera_model"].as<std::string>() : d;
   if (n["shutter"]) {
     const std::string text = n["shutter"].as<std::string>();
-    c.shutter = text.substr(0, text.find(' '));
+    c.shutter = text.substr(0, text.find_first_of(" \t("));
   }
   return c;
 }

@@ -24,6 +24,19 @@ std::string aeroptam_binary() {
   return std::filesystem::exists(guess, ec) ? guess.string() : std::string();
 }
 
+std::string shell_quote(const std::string& text) {
+  std::string q(1, '\'');
+  for (const char c : text) {
+    if (c == '\'') {
+      q += "'\\''";
+    } else {
+      q += c;
+    }
+  }
+  q += '\'';
+  return q;
+}
+
 CliRun run_cli(const std::string& args, const std::filesystem::path& dir) {
   const std::string bin = aeroptam_binary();
   CliRun r;

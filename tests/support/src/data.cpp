@@ -1,6 +1,7 @@
 #include "aeroptam/testing/data.hpp"
 
 #include <cstdlib>
+#include <fstream>
 #include <system_error>
 
 namespace aeroptam::testing {
@@ -41,5 +42,16 @@ std::filesystem::path temp_dir() {
 }
 
 std::filesystem::path source_dir() { return AEROPTAM_SOURCE_DIR; }
+
+std::vector<std::string> data_lines(const std::filesystem::path& path) {
+  std::vector<std::string> out;
+  std::ifstream in(path);
+  for (std::string l; std::getline(in, l);) {
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    if (l.empty() || l[0] == '#') continue;
+    out.push_back(l);
+  }
+  return out;
+}
 
 }  // namespace aeroptam::testing

@@ -19,6 +19,8 @@ std::string slurp(const std::filesystem::path& path);
 /// The aeroptam binary: $AEROPTAM_BIN, else bin/aeroptam of the build tree the test runs from;
 /// "" when there is none.
 std::string aeroptam_binary();
+/// `text` as one shell word: in single quotes, a quote inside written '\''.
+std::string shell_quote(const std::string& text);
 /// Runs `aeroptam <args>` (args as a shell would split them) with stdout and stderr captured in
 /// files of `dir`.
 CliRun run_cli(const std::string& args, const std::filesystem::path& dir);

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -20,6 +21,9 @@ std::optional<std::filesystem::path> sequence_dir(const std::string& name);
 std::filesystem::path temp_dir();
 /// The source tree (config/ holds the shipped configurations).
 std::filesystem::path source_dir();
+/// The lines of a text file that are neither blank nor '#' comments (a trailing CR dropped), read
+/// independently of the io module.
+std::vector<std::string> data_lines(const std::filesystem::path& path);
 
 }  // namespace aeroptam::testing
 
