@@ -29,13 +29,13 @@ Camera make_camera(int width, int height, const CameraParams& params) {
   return *camera;
 }
 
-// A Kinect-like calibration (radtan, mild; made-up values of that camera's kind).
-RadTanParams tum_fr1_params() {
-  return {525.5, 523.25, 314.5, 247.75, 0.3, -1.0, -0.004, 0.003, 1.25};
+// A VGA calibration with a sixth-order radial term (radtan, mild in the image; made-up values).
+RadTanParams vga_k3_params() {
+  return {540.0, 536.5, 326.25, 236.5, 0.18, -0.6, 0.0035, -0.002, 0.8};
 }
-// A wide-FOV calibration like the Crazyflie FPV camera's (radtan, strong: its image corners are
-// ~60 degrees off-axis where the polynomial is extrapolated; made-up values of that kind).
-RadTanParams crazyflie_params() { return {205.5, 207.25, 322.0, 246.0, 0.18, -0.19, 0.0006, 0.0009, 0.045}; }
+// A wide-FOV calibration (radtan, strong: its image corners are ~60 degrees off-axis, where the
+// polynomial is extrapolated; made-up values).
+RadTanParams wide_fov_params() { return {196.0, 198.5, 330.5, 236.0, 0.23, -0.25, -0.0011, 0.0014, 0.065}; }
 // PTAM's example camera.cfg [1.0245 1.36692 0.498765 0.526057 0.921826] for 640x480, converted
 // to our pixel convention (fx = W fx_n, cx = W cx_n - 0.5).
 AtanParams ptam_atan_params() {
@@ -58,8 +58,8 @@ struct NamedCamera {
 std::vector<NamedCamera> all_cameras() {
   return {
       {"pinhole", 640, 480, PinholeParams{500.0, 505.0, 319.5, 239.5}, 1.0},
-      {"radtan_tum_fr1", 640, 480, tum_fr1_params(), 1.0},
-      {"radtan_crazyflie", 640, 480, crazyflie_params(), 0.9},
+      {"radtan_vga_k3", 640, 480, vga_k3_params(), 1.0},
+      {"radtan_wide_fov", 640, 480, wide_fov_params(), 0.9},
       {"atan_ptam", 640, 480, ptam_atan_params(), 1.0},
       {"equidistant_tumvi", 512, 512, tumvi_params(), 0.85},
       {"equidistant_strong", 640, 480,
@@ -223,7 +223,7 @@ TEST(CameraCreate, RejectsBadInputNamingTheField) {
             "fy: expected a finite positive focal length, got -1");
   EXPECT_EQ(message(Camera::create(640, 480, PinholeParams{500, 500, inf, 240})),
             "cx: expected a finite principal point coordinate, got inf");
-  RadTanParams radtan = tum_fr1_params();
+  RadTanParams radtan = vga_k3_params();
   radtan.p2 = nan;
   EXPECT_EQ(message(Camera::create(640, 480, radtan)),
             "p2: expected a finite distortion coefficient, got nan");
@@ -242,14 +242,14 @@ TEST(CameraCreate, RejectsBadInputNamingTheField) {
 }
 
 TEST(CameraCreate, AccessorsAndNames) {
-  const Camera c = make_camera(640, 480, tum_fr1_params());
+  const Camera c = make_camera(640, 480, vga_k3_params());
   EXPECT_EQ(c.model_name(), "radtan");
-  EXPECT_EQ(c.fx(), 525.5);
-  EXPECT_EQ(c.fy(), 523.25);
-  EXPECT_EQ(c.cx(), 314.5);
-  EXPECT_EQ(c.cy(), 247.75);
+  EXPECT_EQ(c.fx(), 540.0);
+  EXPECT_EQ(c.fy(), 536.5);
+  EXPECT_EQ(c.cx(), 326.25);
+  EXPECT_EQ(c.cy(), 236.5);
   Mat3 K;
-  K << 525.5, 0, 314.5, 0, 523.25, 247.75, 0, 0, 1;
+  K << 540.0, 0, 326.25, 0, 536.5, 236.5, 0, 0, 1;
   EXPECT_EQ(c.K(), K);
   EXPECT_TRUE(std::holds_alternative<RadTanParams>(c.params()));
   EXPECT_EQ(make_camera(640, 480, PinholeParams{1, 1, 0, 0}).model_name(), "pinhole");
@@ -293,11 +293,11 @@ void expect_matches_opencv_radtan(const RadTanParams& p, int width, int height) 
   EXPECT_EQ(checked, 500);
 }
 
-TEST(CameraRadTan, MatchesCvProjectPointsTumFr1) {
-  expect_matches_opencv_radtan(tum_fr1_params(), 640, 480);
+TEST(CameraRadTan, MatchesCvProjectPointsVgaK3) {
+  expect_matches_opencv_radtan(vga_k3_params(), 640, 480);
 }
-TEST(CameraRadTan, MatchesCvProjectPointsCrazyflie) {
-  expect_matches_opencv_radtan(crazyflie_params(), 640, 480);
+TEST(CameraRadTan, MatchesCvProjectPointsWideFov) {
+  expect_matches_opencv_radtan(wide_fov_params(), 640, 480);
 }
 
 TEST(CameraRadTan, RejectsPointsBeyondTheMonotonicRadius) {
@@ -406,7 +406,7 @@ double checker(double u, double v) {
 }
 
 TEST(Undistorter, RecoversTheIdealImageFromASyntheticDistortedOne) {
-  const RadTanParams p = tum_fr1_params();
+  const RadTanParams p = vga_k3_params();
   const Camera distorted = make_camera(640, 480, p);
   const Camera ideal = distorted.linear();
   const cv::Matx33d K(p.fx, 0, p.cx, 0, p.fy, p.cy, 0, 0, 1);
@@ -512,7 +512,7 @@ void expect_dot_lands_on_the_pinhole_pixel(const Camera& distorted, const Vec3& 
 TEST(Undistorter, KnownPointLandsOnItsPinholePixel) {
   // Points where each model moves the pixel by several pixels. PTAM's ATAN with w = 0.92 is close
   // to its linear part halfway out, so its points sit nearer the centre.
-  const Camera radtan = make_camera(640, 480, tum_fr1_params());
+  const Camera radtan = make_camera(640, 480, vga_k3_params());
   for (const Vec3& p : {Vec3(-0.5, 0.35, 1.2), Vec3(0.55, -0.3, 1.3)}) {
     expect_dot_lands_on_the_pinhole_pixel(radtan, p, 0.1);
   }

@@ -26,12 +26,12 @@ inline Camera pinhole_camera() {
 /// A noticeably distorted camera (barrel, with some tangential distortion).
 inline Camera radtan_camera() {
   RadTanParams p;
-  p.fx = 460.0;
-  p.fy = 458.0;
-  p.cx = 322.0;
-  p.cy = 241.0;
-  p.k1 = -0.25;
-  p.k2 = 0.06;
+  p.fx = 430.0;
+  p.fy = 427.5;
+  p.cx = 314.0;
+  p.cy = 246.0;
+  p.k1 = -0.21;
+  p.k2 = 0.045;
   p.p1 = 2e-4;
   p.p2 = -1.5e-4;
   auto cam = Camera::create(640, 480, p);

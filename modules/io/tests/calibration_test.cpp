@@ -180,7 +180,7 @@ const char* kMonoNavJson = R"({
 })";
 
 TEST(Calibration, OpenCvJsonNeedsSizeHint) {
-  const auto p = write_file(testing::temp_dir() / "demo_intrinsics.json", kMonoNavJson);
+  const auto p = write_file(testing::temp_dir() / "intrinsics.json", kMonoNavJson);
   auto missing = load_calibration(p);
   ASSERT_FALSE(missing.ok());
   EXPECT_THAT(missing.error().message, HasSubstr(p.string()));
