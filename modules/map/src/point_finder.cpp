@@ -58,10 +58,20 @@ std::optional<FoundPoint> accept(const image::PatchMatch& match, int level, cons
   return found;
 }
 
-// find_point on level `level`, through `cache` (see PointSearchCache).
-std::optional<FoundPoint> find_on_level(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
-                                        const FrameFeatures& target, double radius_px, const FindConfig& config, int level,
-                                        PointSearchCache& cache, std::uint64_t target_key, double refresh_limit) {
+}  // namespace
+
+std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config) {
+  PointSearchCache none;  // nothing kept: a fresh template and a full search
+  return find_point(pred, point, source, target, radius_px, config, none, 0, 0.0);
+}
+
+std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
+                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
+                                     PointSearchCache& cache, std::uint64_t target_key, double refresh_limit) {
+  const auto chosen = image::choose_search_level(pred.warp, point.source_level, target.pyramid.num_levels());
+  if (!chosen) return std::nullopt;
+  const int level = *chosen;
   // The template: the cached one while its sampling matrix is within refresh_limit of this warp's.
   const bool same_source = cache.tmpl && cache.source == &source && cache.source_kf == point.source_kf &&
                            cache.source_level == point.source_level && cache.source_uv == point.source_uv &&
@@ -124,21 +134,6 @@ std::optional<FoundPoint> find_on_level(const PredictedPoint& pred, const MapPoi
   return accept(*best, level, cache.refined ? &*cache.refined : nullptr, config);
 }
 
-}  // namespace
-
-std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
-                                     const FrameFeatures& target, double radius_px, const FindConfig& config) {
-  PointSearchCache none;  // nothing kept: a fresh template and a full search
-  return find_point(pred, point, source, target, radius_px, config, none, 0, 0.0);
-}
-
-std::optional<FoundPoint> find_point(const PredictedPoint& pred, const MapPoint& point, const FrameFeatures& source,
-                                     const FrameFeatures& target, double radius_px, const FindConfig& config,
-                                     PointSearchCache& cache, std::uint64_t target_key, double refresh_limit) {
-  const auto level = image::choose_search_level(pred.warp, point.source_level, target.pyramid.num_levels());
-  if (!level) return std::nullopt;
-  return find_on_level(pred, point, source, target, radius_px, config, *level, cache, target_key, refresh_limit);
-}
 
 void set_patch_axes(const Camera& camera, const SE3& T_c_w, const Vec2& uv, const Vec3& p_c, MapPoint& point) {
   // Plane through p_c perpendicular to the viewing ray; intersect the rays of uv + (1,0) and

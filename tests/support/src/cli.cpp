@@ -42,7 +42,7 @@ CliRun run_cli(const std::string& args, const std::filesystem::path& dir) {
   CliRun r;
   if (bin.empty()) return r;
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = "'" + bin + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const std::string cmd = shell_quote(bin) + " " + args + " >" + shell_quote(out.string()) + " 2>" + shell_quote(err.string());
   const int status = std::system(cmd.c_str());
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = slurp(out);
