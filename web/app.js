@@ -52,6 +52,7 @@ const station = {
   warningActive: false,
   bannerChanges: 0,     // times the warning banner went on or off
   bannerChangedAt: 0,   // performance.now() of the last change
+  endedBanner: null,    // the last banner text that showed only ended warnings
   webgl: false,
   renders: 0,
   controlReplies: 0,
@@ -232,10 +233,12 @@ function updateObstacleTable(s) {
   const tbody = $('obstacles').tBodies[0];
   const list = Array.isArray(s.obstacles) ? s.obstacles.slice().sort(byTtc) : [];
   const units = shortUnits(unitsOf(s));
+  const endedIds = new Set(endedWarnings(s).map((w) => w.obstacle_id));
   const rows = [];
   for (const o of list) {
     const tr = document.createElement('tr');
     if (o.warning) tr.className = 'warn';
+    else if (endedIds.has(o.id)) tr.className = 'warn-ended';
     tr.dataset.id = String(o.id);
     const cells = [
       String(o.id),
@@ -292,11 +295,25 @@ function updateLevels(s) {
 // ---------------------------------------------------------------------------------------------
 // Warning banner and the optional beep
 
+// The banner shows the active warnings; when none is active, the warnings that ended in the last
+// seconds of input time (the state's recent_warnings, held by the station) stay on it, marked as
+// ended, so a warning shorter than this page's update interval is still seen.
+const END_REASONS = {
+  clear: 'cleared', lost: 'obstacle left the map', 'tracking-lost': 'tracking lost', 'new-map': 'new map',
+};
+
+function endedWarnings(s) {
+  if (!Array.isArray(s.recent_warnings)) return [];
+  return s.recent_warnings.filter((w) => w && w.active === false && isNum(w.t_end));
+}
+
 function updateBanner(s) {
   const banner = $('warning-banner');
   const warnings = Array.isArray(s.warnings) ? s.warnings.slice().sort(byTtc) : [];
   const units = unitsOf(s);
   const active = warnings.length > 0;
+  const ended = active ? [] : endedWarnings(s).sort((a, b) => b.t_end - a.t_end);
+  const shown = active || ended.length > 0;
   if (active) {
     const lines = warnings.map((w) => {
       const span = document.createElement('span');
@@ -306,23 +323,38 @@ function updateBanner(s) {
       return span;
     });
     banner.replaceChildren(...lines);
+  } else if (ended.length > 0) {
+    const lines = ended.map((w) => {
+      const span = document.createElement('span');
+      span.className = 'warning-line ended';
+      span.dataset.obstacleId = String(w.obstacle_id);
+      const ago = isNum(s.t) ? Math.max(0, s.t - w.t_end) : null;
+      const why = END_REASONS[w.reason] ? ` (${END_REASONS[w.reason]})` : '';
+      span.textContent = `OBSTACLE ${w.obstacle_id}: ${fmt(w.distance, 2)} ${unitsOf(w)}, TTC ${fmt(w.ttc, 1)} s`
+        + ` · ended ${fmt(ago, 1)} s ago${why}, closest ${fmt(w.min_distance, 2)} ${unitsOf(w)}`;
+      return span;
+    });
+    banner.replaceChildren(...lines);
   } else if (banner.childElementCount > 0) {
     banner.replaceChildren();
   }
-  banner.hidden = !active;
-  banner.dataset.active = active ? 'true' : 'false';
-  if (active !== station.warningActive) {
+  banner.hidden = !shown;
+  banner.dataset.active = shown ? 'true' : 'false';
+  banner.dataset.ended = !active && shown ? 'true' : 'false';
+  if (!active && shown) station.endedBanner = banner.textContent;
+  if (shown !== station.warningActive) {
     station.bannerChanges += 1;
     station.bannerChangedAt = performance.now();
   }
-  station.warningActive = active;
+  station.warningActive = shown;
 
   // Without tracking there is no obstacle information: say so, the red banner cannot.
   const lost = $('lost-banner');
   const isLost = s.status === 'lost' && !s.finished;
   lost.hidden = !isLost;
   lost.dataset.active = isLost ? 'true' : 'false';
-  document.title = active ? `⚠ WARNING · AeroPTAM ground station` : 'AeroPTAM ground station';
+  document.title = active ? `⚠ WARNING · AeroPTAM ground station`
+    : shown ? 'warning ended · AeroPTAM ground station' : 'AeroPTAM ground station';
   updateBeep(active);
 }
 

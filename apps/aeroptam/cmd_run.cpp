@@ -47,6 +47,7 @@ struct RunArgs {
   bool allow_remote = false;
   std::string web_root;
   std::optional<double> speed;
+  bool paused = false;
 };
 
 // SIGINT / SIGTERM: the run stops at the next frame and writes everything (a second signal ends
@@ -146,11 +147,17 @@ int run(const RunArgs& a) {
     const double speed = a.speed.value_or(1.0);
     if (!(std::isfinite(speed) && speed >= 0 && speed <= 100)) return fail(fmt::format("--speed {}: expected 0..100 (x real time, 0 = as fast as possible)", speed));
     playback = std::make_unique<station::Playback>(speed, live);
+    if (a.paused) {
+      if (live) return fail("--paused: a live camera cannot be held back; use it with recordings");
+      if (auto p = playback->pause(); !p) return fail("--paused: " + p.error().message);
+    }
     auto started = station::Station::start(sc, **sys, *playback);
     if (!started) return fail(started.error().message);
     gcs = std::move(*started);
     (*sys)->add_observer(gcs.get());
     std::fprintf(stderr, "aeroptam: ground station at %s\n", gcs->url().c_str());
+  } else if (a.paused) {
+    return fail("--paused: the run waits for the ground station's Resume or Step; use it with --serve");
   } else if (a.speed) {
     if (!(std::isfinite(*a.speed) && *a.speed >= 0 && *a.speed <= 100)) return fail(fmt::format("--speed {}: expected 0..100 (x real time, 0 = as fast as possible)", *a.speed));
     if (*a.speed > 0) playback = std::make_unique<station::Playback>(*a.speed, live);
@@ -470,6 +477,8 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_flag("--allow-remote", args->allow_remote, "allow --serve on a non-loopback address (the network sees the map and camera)");
   cmd->add_option("--web-root", args->web_root, "folder of the station page (default: share/aeroptam/web next to the binary)");
   cmd->add_option("--speed", args->speed, "recorded input: x real time from the timestamps (0 = as fast as possible; default 1 with --serve, else 0)");
+  cmd->add_flag("--paused", args->paused,
+                "with --serve, recorded input: hold before the first frame until the page's Resume or Step");
   cmd->callback([args, &action] { action = [args] { return run(*args); }; });
 }
 

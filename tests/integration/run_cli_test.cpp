@@ -169,6 +169,11 @@ TEST(RunCli, BadInputEndsWithOneErrorLineAndWhatWasTrackedWrittenOut) {
   const CliRun bad = run("run " + q(flight) + " --out " + q(dir / "bc") + " --config " + q(dir / "bad.yaml"), dir);
   EXPECT_TRUE(one_error_line(bad, {"bad.yaml", "fine_max_points", "at least 10"}));
 
+  // --paused without the ground station (nothing could resume it): refused before any output.
+  const CliRun paused = run("run " + q(flight) + " --out " + q(dir / "p") + " --paused", dir);
+  EXPECT_TRUE(one_error_line(paused, {"--paused", "--serve"}));
+  EXPECT_FALSE(fs::exists(dir / "p" / "trajectory.txt"));
+
   // A missing input.
   const CliRun missing = run("run " + q(dir / "does_not_exist") + " --out " + q(dir / "m"), dir);
   EXPECT_TRUE(one_error_line(missing, {"does_not_exist", "no such file"}));

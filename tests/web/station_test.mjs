@@ -163,7 +163,9 @@ const serverLog = fs.createWriteStream(path.join(ARTIFACTS, 'aeroptam.log'));
 // --pace: each frame waits for the mapper, so the map (and the warnings this test follows) is the
 // one a machine fast enough for the input would build, whatever the load (sanitizer builds, other
 // tests on the other core); without it a slow run's map can leave a warning up at the end.
-const args = ['run', SEQ, '--out', OUT, '--serve', `127.0.0.1:${port}`, '--speed', '1', '--pace'];
+// --paused: the flight starts when the page is ready (the Resume click below), not while a loaded
+// machine still starts the browser.
+const args = ['run', SEQ, '--out', OUT, '--serve', `127.0.0.1:${port}`, '--speed', '1', '--pace', '--paused'];
 log(`starting ${BIN} ${args.join(' ')}`);
 const server = spawn(BIN, args, { stdio: ['ignore', 'pipe', 'pipe'] });
 let serverExit = null;  // {code, signal}
@@ -337,6 +339,14 @@ async function browserChecks(page) {
   check('vendor libraries load (three.js renders with WebGL, uPlot)', libs.webgl === true && libs.uplot === 'function', JSON.stringify(libs));
   if (serverDied()) return;
 
+  // --paused: nothing is processed before the page resumes.
+  const held0 = await page.evaluate(() => ({ paused: window.__station?.state?.paused, frame: window.__station?.state?.frame }));
+  await sleep(500);
+  const held1 = await frameNow(page);
+  check('--paused: the run holds before the first frame', held0.paused === true && held0.frame === -1 && held1 === -1,
+    `${JSON.stringify(held0)}, then frame ${held1}`);
+  await page.click('#pause');  // labelled Resume while paused
+
   // Pause / step / resume through the page's buttons.
   const running = await waitUntil(page, (f) => (window.__station?.state?.frame ?? -1) > f, (await frameNow(page)) ?? -1, 10_000);
   if (!check('frames advance', running, JSON.stringify(await snapshot(page)))) return;
@@ -402,7 +412,10 @@ async function browserChecks(page) {
     return {
       text: el.textContent, width: r.width, height: r.height, vw: window.innerWidth,
       bg: cs.backgroundColor, fontSize: parseFloat(cs.fontSize), hidden: el.hidden,
-      warnRows: document.querySelectorAll('#obstacles tbody tr.warn').length,
+      ended: el.dataset.ended === 'true',
+      warnRows: document.querySelectorAll(el.dataset.ended === 'true' ? '#obstacles tbody tr.warn-ended'
+        : '#obstacles tbody tr.warn').length,
+      recent: window.__station?.state?.recent_warnings ?? null,
     };
   }, APPROACH_START_S, 40_000);
   const warned = banner !== null;
@@ -418,7 +431,24 @@ async function browserChecks(page) {
       !banner.hidden && banner.width >= 0.95 * banner.vw && banner.height >= 40 && banner.fontSize >= 24
         && rgb.length === 3 && rgb[0] > 180 && rgb[1] < 90 && rgb[2] < 110,
       `width ${banner.width}/${banner.vw}, height ${banner.height}, font ${banner.fontSize}px, bg ${banner.bg}`);
-    check('obstacle list highlights the warned obstacle', banner.warnRows > 0, `${banner.warnRows} rows`);
+    // A loaded page may see the warning only after it ended: the station holds it for
+    // warning_hold_s of input time in recent_warnings and the banner says it ended.
+    log(`banner seen ${banner.ended ? 'after the warning ended' : 'while the warning was active'}: ${banner.text}`);
+    check('banner names an ended warning as ended', !banner.ended || /ended \d+\.\d s ago/.test(banner.text),
+      JSON.stringify(banner.text));
+    check('state lists the warning in recent_warnings',
+      Array.isArray(banner.recent) && banner.recent.some((w) => isFinite(w.t_start)
+        && (banner.ended ? w.active === false && w.t_end >= w.t_start : w.active === true)),
+      JSON.stringify(banner.recent));
+    check('obstacle list highlights the warned obstacle', banner.warnRows > 0 || (banner.ended
+      && banner.recent.some((w) => w.reason === 'lost')), `${banner.warnRows} rows`);
+    // Once the last warning of the approach ended, the banner holds it as ended (the station's
+    // warning_hold_s, 2 s of input time) before it clears.
+    const endedText = banner.ended ? banner.text
+      : await waitForValue(page, () => window.__station.endedBanner, null, 30_000);
+    check('banner holds the ended warning, marked as ended, before it clears',
+      endedText !== null && /OBSTACLE \d+: .* ended \d+\.\d s ago( \([a-z ]+\))?, closest \d+\.\d+ (map units|m)/.test(endedText),
+      JSON.stringify(endedText));
     // Cleared means off for CLEAR_HOLD_MS in a row, not a one-state flicker. The banner's hidden
     // flag is read in the same evaluation: a later warning (another obstacle) may show it again
     // before a second evaluation runs.

@@ -52,6 +52,52 @@ std::optional<std::array<double, 4>> project_box(const Camera& camera, const SE3
                                std::clamp(v1, 0.0, h)};
 }
 
+void WarningLog::add(const perception::PerceptionFrame& frame) {
+  for (const auto& ev : frame.events) {
+    if (ev.kind == perception::WarningEvent::Kind::kStart) {
+      WarningEpisode e;
+      e.obstacle_id = ev.obstacle_id;
+      e.t_start = ev.t_start;
+      e.distance = e.min_distance = ev.distance;
+      e.ttc = ev.ttc;
+      e.metres_per_map_unit = ev.metres_per_map_unit;
+      episodes_.push_back(e);
+      continue;
+    }
+    // An end closes the active episode of its obstacle (one at most: the engine never starts a
+    // second warning for an id that has one).
+    const auto it = std::find_if(episodes_.begin(), episodes_.end(),
+                                 [&](const WarningEpisode& e) { return !e.t_end && e.obstacle_id == ev.obstacle_id; });
+    if (it == episodes_.end()) continue;  // started before the station was attached
+    it->t_end = ev.t;
+    it->end_reason = ev.reason;
+    it->distance = ev.distance;
+    it->min_distance = std::min(it->min_distance, ev.min_distance);
+    it->ttc = ev.ttc;
+  }
+  if (frame.tracked) {
+    for (auto& e : episodes_) {
+      if (e.t_end) continue;
+      const auto o = std::find_if(frame.obstacles.begin(), frame.obstacles.end(),
+                                  [&](const perception::Obstacle& ob) { return ob.id == e.obstacle_id; });
+      if (o == frame.obstacles.end()) continue;
+      e.distance = perception::rule_distance(*o, mode_);
+      e.min_distance = std::min(e.min_distance, e.distance);
+      e.ttc = o->ttc;
+      if (frame.metres_per_map_unit) e.metres_per_map_unit = *frame.metres_per_map_unit;
+    }
+  }
+  std::erase_if(episodes_, [&](const WarningEpisode& e) { return e.t_end && frame.t - *e.t_end > hold_s_; });
+}
+
+std::vector<WarningEpisode> WarningLog::recent(double t) const {
+  std::vector<WarningEpisode> out;
+  for (const auto& e : episodes_)
+    if (!e.t_end || t - *e.t_end <= hold_s_) out.push_back(e);
+  std::stable_sort(out.begin(), out.end(), [](const WarningEpisode& a, const WarningEpisode& b) { return a.t_start < b.t_start; });
+  return out;
+}
+
 nlohmann::json state_json(const FrameCapture& c, const Camera& camera, const PlaybackState& playback,
                           const StationTelemetry& telemetry) {
   const auto& r = c.result;
@@ -86,7 +132,7 @@ nlohmann::json state_json(const FrameCapture& c, const Camera& camera, const Pla
 
   nlohmann::json obstacles = nlohmann::json::array();
   nlohmann::json warnings = nlohmann::json::array();
-  std::string units = "map units";
+  const char* units = "map units";  // not a std::string: GCC 12 -O3 reports a false -Wrestrict
   double scale = 1.0;
   if (c.perception) {
     const auto& pf = *c.perception;
@@ -147,6 +193,21 @@ nlohmann::json state_json(const FrameCapture& c, const Camera& camera, const Pla
   j["perception_stale"] = c.perception_stale;
   j["obstacles"] = std::move(obstacles);
   j["warnings"] = std::move(warnings);
+  nlohmann::json recent = nlohmann::json::array();
+  for (const auto& e : c.recent_warnings) {
+    // In metres when that warning's map had a known scale, else in its map's units.
+    const double s = e.metres_per_map_unit > 0 ? e.metres_per_map_unit : 1.0;
+    recent.push_back({{"obstacle_id", e.obstacle_id},
+                      {"active", !e.t_end.has_value()},
+                      {"t_start", num(e.t_start)},
+                      {"t_end", e.t_end ? num(*e.t_end) : nlohmann::json(nullptr)},
+                      {"reason", e.t_end ? nlohmann::json(e.end_reason) : nlohmann::json(nullptr)},
+                      {"distance", num(e.distance * s)},
+                      {"min_distance", num(e.min_distance * s)},
+                      {"ttc", num(e.ttc)},
+                      {"units", e.metres_per_map_unit > 0 ? "m" : "map units"}});
+  }
+  j["recent_warnings"] = std::move(recent);
   return j;
 }
 

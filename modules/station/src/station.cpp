@@ -51,7 +51,18 @@ constexpr const char* kInitialState =
     R"("finished":false,"live":false,"paused":false,"speed":1.0,"fps":0,"latency_ms":null,"tracking_ms":null,)"
     R"("image":null,"corners":[0,0,0,0],"thresholds":[0,0,0,0],"attempted":[0,0,0,0],"found":[0,0,0,0],)"
     R"("points":[],"pose":null,"keyframes":0,"map_points":0,"map_version":0,"units":"map units",)"
-    R"("obstacles":[],"warnings":[],"warning_thresh":null,"horizontal_speed":null})";
+    R"("obstacles":[],"warnings":[],"recent_warnings":[],"warning_thresh":null,"horizontal_speed":null})";
+
+/// The state before the first frame: the playback's flags, nothing tracked yet.
+std::string initial_state(const PlaybackState& pb, std::uint64_t seq, bool finished) {
+  auto j = nlohmann::json::parse(kInitialState);
+  j["seq"] = seq;
+  j["paused"] = pb.paused;
+  j["speed"] = pb.speed;
+  j["live"] = pb.live;
+  j["finished"] = finished;
+  return j.dump();
+}
 
 }  // namespace
 
@@ -68,6 +79,8 @@ Status StationConfig::validate() const {
   if (!(map_hz > 0 && map_hz <= 30)) return make_error("", f + ".map_hz", "expected (0, 30] map updates per second");
   if (max_stream_clients < 1 || max_stream_clients > 256) return make_error("", f + ".max_stream_clients", "expected 1..256");
   if (jpeg_quality < 10 || jpeg_quality > 100) return make_error("", f + ".jpeg_quality", "expected 10..100");
+  if (!(warning_hold_s >= 0 && warning_hold_s <= 60))
+    return make_error("", f + ".warning_hold_s", "expected 0..60 seconds of input time");
   std::error_code ec;
   if (!std::filesystem::is_regular_file(web_root / "index.html", ec))
     return make_error(web_root.string(), "", "no index.html in the station's web root (built by the aeroptam_web target)");
@@ -122,8 +135,12 @@ Result<std::filesystem::path> default_web_root() {
 }
 
 Station::Station(const StationConfig& config, const system::System& system, Playback& playback)
-    : config_(config), system_(system), playback_(playback) {
-  pub_.state = kInitialState;
+    : config_(config),
+      system_(system),
+      playback_(playback),
+      warning_log_(config.warning_hold_s, system.config().perception.warning.distance) {
+  // Already paused (aeroptam run --paused) before a frame came: the page must say so.
+  pub_.state = initial_state(playback.state(), 0, false);
 }
 
 Result<std::unique_ptr<Station>> Station::start(const StationConfig& config, const system::System& system,
@@ -324,6 +341,7 @@ void Station::setup_routes() {
 void Station::begin_frame() { frame_start_ = Clock::now(); }
 
 void Station::on_perception(const perception::PerceptionFrame& frame) {
+  warning_log_.add(frame);
   if (frame.tracked) {
     // One copy per tracked frame, shared by this frame's capture and the stale carry-over.
     pending_perception_ = std::make_shared<const perception::PerceptionFrame>(frame);
@@ -355,6 +373,7 @@ void Station::on_frame(const tracking::FrameResult& result, const map::FrameFeat
     cap.perception_stale = true;
   }
   pending_perception_.reset();
+  cap.recent_warnings = warning_log_.recent(result.t);
   cap.tracking_ms = tracking_ms_;
   {
     std::lock_guard lock(slot_mutex_);
@@ -455,14 +474,7 @@ void Station::publisher_loop(std::stop_token stop) {
       c.map_version = snap->version;
       state = state_json(c, system_.camera(), playback_.state(), tel).dump();
     } else {
-      auto j = nlohmann::json::parse(kInitialState);
-      const auto pb = playback_.state();
-      j["seq"] = tel.seq;
-      j["paused"] = pb.paused;
-      j["speed"] = pb.speed;
-      j["live"] = pb.live;
-      j["finished"] = finished;
-      state = j.dump();
+      state = initial_state(playback_.state(), tel.seq, finished);
     }
     {
       std::lock_guard lock(pub_mutex_);

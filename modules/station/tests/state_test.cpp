@@ -1,5 +1,6 @@
 // The station's JSON documents against known inputs.
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -85,6 +86,122 @@ TEST(StationState, StateCarriesTrackingObstaclesAndWarningsSortedByTtc) {
   EXPECT_DOUBLE_EQ(m["warnings"][0]["distance"].get<double>(), 2.4);
 }
 
+perception::WarningEvent warning_event(perception::WarningEvent::Kind kind, int id, double t, double t_start,
+                                       double distance, const char* reason) {
+  perception::WarningEvent e;
+  e.kind = kind;
+  e.obstacle_id = id;
+  e.t = t;
+  e.t_start = t_start;
+  e.distance = e.min_distance = distance;
+  e.ttc = 1.5;
+  e.reason = reason;
+  return e;
+}
+
+perception::PerceptionFrame tracked_frame(double t, int id, double distance_centre) {
+  perception::PerceptionFrame f;
+  f.t = t;
+  perception::Obstacle o;
+  o.id = id;
+  o.distance_centre = distance_centre;
+  o.distance_nearest = distance_centre - 0.3;
+  o.ttc = 0.9;
+  f.obstacles.push_back(o);
+  return f;
+}
+
+TEST(StationState, WarningLogHoldsAnEndedWarningForItsHoldTimeOfInputTime) {
+  using Kind = perception::WarningEvent::Kind;
+  WarningLog log(2.0, perception::DistanceMode::kCentre);
+  auto f = tracked_frame(1.0, 4, 1.4);
+  f.events.push_back(warning_event(Kind::kStart, 4, 1.0, 1.0, 1.4, "threshold"));
+  log.add(f);
+  log.add(tracked_frame(1.1, 4, 0.8));  // closest point of the approach
+  log.add(tracked_frame(1.2, 4, 1.0));
+  auto r = log.recent(1.2);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_FALSE(r[0].t_end.has_value());
+  EXPECT_DOUBLE_EQ(r[0].distance, 1.0);  // the rule's (centre) distance at the last frame
+  EXPECT_DOUBLE_EQ(r[0].min_distance, 0.8);
+  EXPECT_DOUBLE_EQ(r[0].ttc, 0.9);
+
+  // It ends at 1.3 s; another obstacle's warning starts at 1.5 s; an end of a warning the log
+  // never saw start (the station attached later) is ignored.
+  auto g = tracked_frame(1.3, 4, 1.6);
+  g.events.push_back(warning_event(Kind::kEnd, 4, 1.3, 1.0, 1.6, "clear"));
+  g.events.push_back(warning_event(Kind::kEnd, 9, 1.3, 0.2, 1.0, "clear"));
+  log.add(g);
+  auto h = tracked_frame(1.5, 7, 2.0);
+  h.events.push_back(warning_event(Kind::kStart, 7, 1.5, 1.5, 2.0, "threshold"));
+  log.add(h);
+  r = log.recent(1.5);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[0].obstacle_id, 4);  // by start time
+  ASSERT_TRUE(r[0].t_end.has_value());
+  EXPECT_DOUBLE_EQ(*r[0].t_end, 1.3);
+  EXPECT_EQ(r[0].end_reason, "clear");
+  EXPECT_DOUBLE_EQ(r[0].distance, 1.6);      // at the end
+  EXPECT_DOUBLE_EQ(r[0].min_distance, 0.8);  // kept from the frames before the end
+  EXPECT_EQ(r[1].obstacle_id, 7);
+  EXPECT_FALSE(r[1].t_end.has_value());
+
+  // Held until 2 s after its end, then gone; the active one stays however long it lasts.
+  EXPECT_EQ(log.recent(3.3).size(), 2u);
+  log.add(tracked_frame(3.4, 7, 2.0));
+  r = log.recent(3.4);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].obstacle_id, 7);
+  // Untracked frames carry only end events (tracking-lost): the distance stays the last seen.
+  perception::PerceptionFrame lost;
+  lost.tracked = false;
+  lost.t = 4.0;
+  lost.events.push_back(warning_event(Kind::kEnd, 7, 4.0, 1.5, 2.0, "tracking-lost"));
+  log.add(lost);
+  r = log.recent(4.0);
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].end_reason, "tracking-lost");
+  log.clear();
+  EXPECT_TRUE(log.recent(4.0).empty());
+}
+
+TEST(StationState, StateListsRecentWarningsInTheirOwnUnits) {
+  FrameCapture cap;
+  cap.result.t = 5.0;
+  WarningEpisode ended;
+  ended.obstacle_id = 3;
+  ended.t_start = 3.0;
+  ended.t_end = 4.2;
+  ended.end_reason = "clear";
+  ended.distance = 1.5;
+  ended.min_distance = 0.5;
+  ended.ttc = std::numeric_limits<double>::infinity();
+  ended.metres_per_map_unit = 2.0;
+  WarningEpisode active;
+  active.obstacle_id = 8;
+  active.t_start = 4.9;
+  active.distance = active.min_distance = 0.7;
+  active.ttc = 1.1;
+  cap.recent_warnings = {ended, active};
+  const auto j = state_json(cap, pinhole(), PlaybackState{}, StationTelemetry{});
+  ASSERT_EQ(j["recent_warnings"].size(), 2u);
+  const auto& e = j["recent_warnings"][0];
+  EXPECT_EQ(e["obstacle_id"], 3);
+  EXPECT_EQ(e["active"], false);
+  EXPECT_DOUBLE_EQ(e["t_end"].get<double>(), 4.2);
+  EXPECT_EQ(e["reason"], "clear");
+  EXPECT_EQ(e["units"], "m");
+  EXPECT_DOUBLE_EQ(e["distance"].get<double>(), 3.0);
+  EXPECT_DOUBLE_EQ(e["min_distance"].get<double>(), 1.0);
+  EXPECT_TRUE(e["ttc"].is_null());
+  const auto& a = j["recent_warnings"][1];
+  EXPECT_EQ(a["active"], true);
+  EXPECT_TRUE(a["t_end"].is_null());
+  EXPECT_TRUE(a["reason"].is_null());
+  EXPECT_EQ(a["units"], "map units");
+  EXPECT_DOUBLE_EQ(a["distance"].get<double>(), 0.7);
+}
+
 TEST(StationState, MapDocumentHasPointsKeyframesAndTrajectory) {
   map::MapSnapshot snap;
   snap.version = 3;
@@ -131,6 +248,11 @@ TEST(StationConfig, ListenAddressesAndTheLoopbackRule) {
   const auto st2 = remote.validate();
   ASSERT_FALSE(st2.ok());  // now only the missing web root is wrong
   EXPECT_NE(st2.error().message.find("index.html"), std::string::npos) << st2.error().message;
+  StationConfig hold;
+  hold.warning_hold_s = -1;
+  const auto st3 = hold.validate();
+  ASSERT_FALSE(st3.ok());
+  EXPECT_NE(st3.error().message.find("warning_hold_s"), std::string::npos) << st3.error().message;
 }
 
 }  // namespace

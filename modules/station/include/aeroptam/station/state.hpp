@@ -21,6 +21,38 @@
 
 namespace aeroptam::station {
 
+/// One warning from its start to its end (or still active), as the station remembers it.
+struct WarningEpisode {
+  int obstacle_id = -1;
+  double t_start = 0.0;
+  std::optional<double> t_end;  ///< nullopt while active
+  std::string end_reason;       ///< the end event's reason ("clear", "lost", ...); empty while active
+  // Map units of the map it was seen in; ttc in s (+inf when not closing).
+  double distance = 0.0;      ///< the rule's distance at the last frame seen (at the end, once ended)
+  double min_distance = 0.0;  ///< the smallest rule distance so far
+  double ttc = 0.0;           ///< at the last frame seen
+  double metres_per_map_unit = 0.0;  ///< of that map; 0 when unknown
+};
+
+/// The warnings of the last hold_s seconds of input time: a client that receives only the
+/// newest state (a slow page, a loaded machine) still sees a warning that started and ended
+/// between two of its updates, as ended. Fed every PerceptionFrame in input order (tracker's
+/// thread); pure, so it is tested without a server.
+class WarningLog {
+ public:
+  WarningLog(double hold_s, perception::DistanceMode mode) : hold_s_(hold_s), mode_(mode) {}
+  void add(const perception::PerceptionFrame& frame);
+  /// Active episodes and those that ended at most hold_s before t, by start time.
+  std::vector<WarningEpisode> recent(double t) const;
+  /// Drops every episode (a map reset starts a new world frame).
+  void clear() { episodes_.clear(); }
+
+ private:
+  double hold_s_;
+  perception::DistanceMode mode_;
+  std::vector<WarningEpisode> episodes_;
+};
+
 /// What the station keeps of one processed frame (copied on the tracker's thread).
 struct FrameCapture {
   tracking::FrameResult result;
@@ -35,6 +67,8 @@ struct FrameCapture {
   std::uint64_t map_version = 0;
   /// The warning rule's distance (perception config), for the active warnings' "distance".
   perception::DistanceMode distance_mode = perception::DistanceMode::kCentre;
+  /// WarningLog::recent at this frame (the state's "recent_warnings").
+  std::vector<WarningEpisode> recent_warnings;
 };
 
 /// Rates and flags measured by the station itself.

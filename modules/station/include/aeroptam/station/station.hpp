@@ -3,7 +3,8 @@
 // that shows the flight live (docs/station-protocol.md). A SystemObserver: the tracker's thread
 // only copies the newest frame's results into a slot, at most publish_hz times a second; the
 // station's own thread encodes the state, the image and the map; the HTTP threads serve them.
-// Tracking never waits on a client: a slow client gets the newest state and misses the others.
+// Tracking never waits on a client: a slow client gets the newest state and misses the others
+// (each state carries the warnings of the last warning_hold_s, so a short one is not missed).
 //
 // Responsible for: serving web/ and the API, playback commands. Not responsible for: running the
 // system (the caller does), the page itself (web/).
@@ -43,6 +44,9 @@ struct StationConfig {
   int max_stream_clients = 16;
   std::filesystem::path web_root;  ///< folder with index.html
   int jpeg_quality = 75;
+  /// Seconds of input time an ended warning stays in the state's recent_warnings (and on the
+  /// page's banner, as ended): a client that misses the states of a short warning still shows it.
+  double warning_hold_s = 2.0;
   Status validate() const;
 };
 
@@ -98,6 +102,7 @@ class Station final : public system::SystemObserver {
   std::shared_ptr<const perception::PerceptionFrame> pending_perception_;
   std::shared_ptr<const perception::PerceptionFrame> last_tracked_perception_;
   std::vector<Clock::time_point> recent_frames_;  // for the frame rate
+  WarningLog warning_log_;
 
   // Tracker thread -> publisher thread.
   struct Slot {
