@@ -16,6 +16,7 @@
 // AEROPTAM_BENCH_CONFIG=FILE.yaml times a configuration other than the default (the format of
 // `aeroptam run --config`; `deterministic` is always off here).
 #include <benchmark/benchmark.h>
+#include <glog/logging.h>
 
 #include <algorithm>
 #include <chrono>
@@ -164,4 +165,13 @@ BENCHMARK(BM_TrackSim360)->Name("BM_TrackSequence/sim_survey_640x360")->UseManua
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // Ceres logs through glog: the warnings of a failed Cholesky step it recovers from are noise in
+  // the tables (the aeroptam binary silences them the same way). Errors still show.
+  FLAGS_minloglevel = google::GLOG_ERROR;
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
