@@ -38,6 +38,7 @@ using namespace aeroptam;
 
 struct Loaded {
   Camera camera = *Camera::create(1, 1, PinholeParams{1, 1, 0, 0});
+  bool rolling_shutter = false;  // declared by the calibration
   std::vector<std::pair<double, cv::Mat>> frames;
   std::string error;
 };
@@ -50,6 +51,7 @@ Loaded load(const fs::path& dir) {
     return out;
   }
   out.camera = in->calibration->camera;
+  out.rolling_shutter = in->calibration->shutter == io::Shutter::kRolling;
   while (true) {
     auto f = in->source->next();
     if (!f || !f->has_value()) break;
@@ -99,6 +101,7 @@ void run(benchmark::State& state, const Loaded& seq) {
   for (auto _ : state) {
     system::SystemConfig cfg = base;
     cfg.deterministic = false;
+    tracking::resolve_readout_estimation(cfg.tracker, seq.rolling_shutter);  // as aeroptam run
     auto sys = system::System::create(seq.camera, cfg);
     double total = 0;
     for (const auto& [t, img] : seq.frames) {

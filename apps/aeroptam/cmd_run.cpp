@@ -124,6 +124,9 @@ int run(const RunArgs& a) {
   if (!opened->calibration) {
     return fail(a.input + ": no calibration found next to the input; expected calib.yaml or sensor.yaml, or --calib FILE");
   }
+  // A declared rolling shutter gets its readout time estimated while tracking (auto, the default).
+  tracking::resolve_readout_estimation(cfg.tracker, opened->calibration->shutter == io::Shutter::kRolling);
+  const bool estimating_readout = cfg.tracker.rolling_shutter_estimate == tracking::TrackerConfig::ReadoutEstimation::kOn;
   const Camera camera = opened->calibration->camera;
   const bool live = opened->source->kind() == io::SourceKind::kCamera || opened->source->kind() == io::SourceKind::kStream;
   if (a.pace && live) return fail("--pace: a live camera cannot wait for the mapper; use it with recordings");
@@ -229,6 +232,7 @@ int run(const RunArgs& a) {
   std::vector<double> tracking_ms;
   long frames = 0, tracked = 0;
   long backfilled = 0;  // frames of the initialisation posed once the map existed
+  double readout_s = cfg.tracker.rolling_shutter_readout_s;  // the rolling shutter's, after the last frame
   long init_frame = -1;
   std::string last_message;
   const auto total = (*opened).source->size_hint();
@@ -265,6 +269,7 @@ int run(const RunArgs& a) {
     const auto r = (*sys)->process(frame.grey, frame.t_s);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (gcs) gcs->set_tracking_ms(ms);
+    readout_s = r.readout_s;
     {
       report::FrameRow row;
       row.t = frame.t_s;
@@ -375,6 +380,7 @@ int run(const RunArgs& a) {
                        {"max", tracking_ms.empty() ? 0.0 : *std::max_element(tracking_ms.begin(), tracking_ms.end())}}},
       {"wall_s", wall},
       {"deterministic", cfg.deterministic},
+      {"rolling_shutter", {{"estimated", estimating_readout}, {"readout_s", readout_s}}},
       {"skipped_frames", skipped_json},
       {"mapper", {{"local_ba_runs", stats.local_ba_runs}, {"global_ba_runs", stats.global_ba_runs},
                   {"ba_aborted", stats.ba_aborted}, {"points_removed", stats.points_removed},
@@ -431,11 +437,13 @@ int run(const RunArgs& a) {
                              eval::percentile(tracking_ms, 0.95), wall)
               << "outputs in " << out.string() << "\n"
               << "report: " << (out / "report.html").string() << "\n";
-    if (opened->calibration->shutter == io::Shutter::kRolling && cfg.tracker.rolling_shutter_readout_s == 0.0) {
+    if (estimating_readout) {
+      std::cout << fmt::format("rolling shutter: readout estimated {:.1f} ms (tracker.rolling_shutter_estimate: on)\n",
+                               1e3 * readout_s);
+    } else if (opened->calibration->shutter == io::Shutter::kRolling && cfg.tracker.rolling_shutter_readout_s == 0.0) {
       std::cout << fmt::format(
-          "note: {} declares a rolling shutter; it was tracked with one pose per image (tracker.rolling_shutter_readout_s: 0). "
-          "Its readout time, in a config, models the rows' exposure times (config/cameras/kinect_v1_rgb.yaml: the TUM "
-          "sequences' Kinect v1)\n",
+          "note: {} declares a rolling shutter; it was tracked with one pose per image (tracker.rolling_shutter_estimate: "
+          "off, rolling_shutter_readout_s: 0)\n",
           opened->calibration->path);
     }
   }

@@ -6,3 +6,5 @@
 # ATE 3.2-4.7 mm against 5.2 mm with the global-shutter model (README).
 tracker:
   rolling_shutter_readout_s: 0.03
+  # The readout is fixed here; without this file aeroptam run estimates it (TUM fr1: 11 ms).
+  rolling_shutter_estimate: off

@@ -104,29 +104,49 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
   EXPECT_EQ(slurp(dir / "a" / "config.yaml"), slurp(dir / "c" / "config.yaml"));
 }
 
-TEST(RunCli, ACalibrationThatDeclaresARollingShutterGetsANoteUnlessAReadoutIsSet) {
+TEST(RunCli, ADeclaredRollingShutterGetsItsReadoutEstimatedOrANoteWhenThatIsOff) {
   AEROPTAM_REQUIRE_BIN();
   const fs::path dir = aeroptam::testing::temp_dir();
   const fs::path flight = render_flight(dir);
-  // The simulator's calib.yaml says `shutter: global`; the same camera declared rolling.
+  // The simulator renders a global shutter and its calib.yaml says so; the same camera declared
+  // rolling gets its readout estimated, and the estimate must find (about) none: the truth.
   const std::string calib = slurp(flight / "calib.yaml");
   const std::string global = "shutter: global";
   const auto at = calib.find(global);
   ASSERT_NE(at, std::string::npos) << calib;
   std::ofstream(dir / "rolling.yaml") << calib.substr(0, at) << "shutter: rolling (a remark)" << calib.substr(at + global.size());
-  const std::string base = "run " + q(flight) + " --deterministic --max-frames 40 --calib " + q(dir / "rolling.yaml");
-  const CliRun noted = run(base + " --out " + q(dir / "a"), dir);
+  const std::string base = "run " + q(flight) + " --deterministic --calib " + q(dir / "rolling.yaml");
+  const CliRun estimated = run(base + " --out " + q(dir / "a"), dir);
+  ASSERT_EQ(estimated.code, 0) << estimated.err;
+  EXPECT_NE(estimated.out.find("rolling shutter: readout estimated"), std::string::npos) << estimated.out;
+  const nlohmann::json a = read_json(dir / "a" / "run.json");
+  EXPECT_EQ(a["rolling_shutter"]["estimated"], true) << a.dump();
+  EXPECT_GE(a["rolling_shutter"]["readout_s"].get<double>(), 0.0);
+  EXPECT_LT(a["rolling_shutter"]["readout_s"].get<double>(), 0.002) << "a global-shutter camera's readout";
+  EXPECT_NE(slurp(dir / "a" / "config.yaml").find("rolling_shutter_estimate: on"), std::string::npos);
+  // Estimation off: one pose per image, and the summary says so.
+  std::ofstream(dir / "off.yaml") << "tracker:\n  rolling_shutter_estimate: off\n";
+  const CliRun noted = run(base + " --out " + q(dir / "b") + " --config " + q(dir / "off.yaml"), dir);
   ASSERT_EQ(noted.code, 0) << noted.err;
   EXPECT_NE(noted.out.find("declares a rolling shutter"), std::string::npos) << noted.out;
   EXPECT_NE(noted.out.find("rolling.yaml"), std::string::npos) << noted.out;
-  std::ofstream(dir / "readout.yaml") << "tracker:\n  rolling_shutter_readout_s: 0.005\n";
-  const CliRun quiet = run(base + " --out " + q(dir / "b") + " --config " + q(dir / "readout.yaml"), dir);
-  ASSERT_EQ(quiet.code, 0) << quiet.err;
-  EXPECT_EQ(quiet.out.find("rolling shutter"), std::string::npos) << quiet.out;
-  // Declared global: no note.
-  const CliRun plain = run("run " + q(flight) + " --deterministic --max-frames 40 --out " + q(dir / "c"), dir);
+  EXPECT_EQ(read_json(dir / "b" / "run.json")["rolling_shutter"]["estimated"], false);
+  // A fixed readout: no note, the readout as given.
+  std::ofstream(dir / "fixed.yaml") << "tracker:\n  rolling_shutter_estimate: off\n  rolling_shutter_readout_s: 0.005\n";
+  const CliRun fixed = run(base + " --out " + q(dir / "c") + " --config " + q(dir / "fixed.yaml"), dir);
+  ASSERT_EQ(fixed.code, 0) << fixed.err;
+  EXPECT_EQ(fixed.out.find("rolling shutter"), std::string::npos) << fixed.out;
+  EXPECT_DOUBLE_EQ(read_json(dir / "c" / "run.json")["rolling_shutter"]["readout_s"].get<double>(), 0.005);
+  // Declared global: nothing estimated, no note, and the same trajectory as estimation off.
+  const CliRun plain = run("run " + q(flight) + " --deterministic --out " + q(dir / "d"), dir);
   ASSERT_EQ(plain.code, 0) << plain.err;
   EXPECT_EQ(plain.out.find("rolling shutter"), std::string::npos) << plain.out;
+  EXPECT_EQ(read_json(dir / "d" / "run.json")["rolling_shutter"]["estimated"], false);
+  EXPECT_EQ(slurp(dir / "d" / "trajectory.txt"), slurp(dir / "b" / "trajectory.txt"));
+  // A bad value names the field.
+  std::ofstream(dir / "bad.yaml") << "tracker:\n  rolling_shutter_estimate: sometimes\n";
+  const CliRun bad = run(base + " --out " + q(dir / "e") + " --config " + q(dir / "bad.yaml"), dir);
+  EXPECT_TRUE(aeroptam::testing::one_error_line(bad, {"bad.yaml", "rolling_shutter_estimate", "off, on or auto"}));
 }
 
 TEST(RunCli, BadInputEndsWithOneErrorLineAndWhatWasTrackedWrittenOut) {

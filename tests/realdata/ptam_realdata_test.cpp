@@ -25,6 +25,8 @@ Run run_sequence(const std::filesystem::path& dir, system::SystemConfig cfg = {}
   EXPECT_TRUE(input.ok()) << (input.ok() ? "" : input.error().message);
   if (!input.ok()) return out;
   cfg.deterministic = true;
+  // As aeroptam run: a declared rolling shutter gets its readout estimated (unless cfg says).
+  tracking::resolve_readout_estimation(cfg.tracker, input->calibration->shutter == io::Shutter::kRolling);
   auto sys = system::System::create(input->calibration->camera, cfg);
   EXPECT_TRUE(sys.ok());
   while (true) {
@@ -60,12 +62,12 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
   EXPECT_EQ(run.frames, 37);
   // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 37 (15
   // of them posed after the initialisation waited for parallax: 2.7 degrees at frame 15, when 30 %
-  // of the trails were gone), ATE 5.2 mm with the global-shutter model (the Kinect's rolling
-  // shutter configured: below).
+  // of the trails were gone), ATE 4.0 mm (tracker seeds 1-6: 3.95-4.07 mm) with the readout of the
+  // declared rolling shutter estimated while tracking (11 ms); 5.2-5.4 mm with one pose per image.
   EXPECT_GE(run.poses.size(), 33u);
   EXPECT_GE(run.backfilled, 10);
   const auto e = errors_against_gt(dir, run);
-  EXPECT_LT(e.ate.rmse, 0.0055) << "ATE " << e.ate.rmse;
+  EXPECT_LE(e.ate.rmse, 0.005) << "ATE " << e.ate.rmse;
   // The rotation must be right too (ATE only sees positions): initialised from ~1 degree of
   // parallax (frame 3), the map's depth distortion turned into 13 degrees of rotation error per
   // second; measured now 0.49 degrees.
@@ -74,15 +76,16 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
 
 TEST(PtamRealData, TumFr1WithTheKinectsRollingShutterMeetsTheTarget) {
   AEROPTAM_REQUIRE_SEQUENCE(dir, "tum_fr1_xyz_37");
-  // The shipped camera configuration (rolling shutter, 0.03 s readout): every tracked and
-  // backfilled frame's pose update sees each row from the pose moved on by its exposure time.
+  // The shipped camera configuration (rolling shutter, a fixed 0.03 s readout, not estimated):
+  // every tracked and backfilled frame's pose update sees each row from the pose moved on by its
+  // exposure time.
   auto cfg = system::load_system_config(testing::source_dir() / "config" / "cameras" / "kinect_v1_rgb.yaml");
   ASSERT_TRUE(cfg.ok()) << cfg.error().message;
   ASSERT_GT(cfg->tracker.rolling_shutter_readout_s, 0.0);
   const auto run = run_sequence(dir, *cfg);
   EXPECT_GE(run.poses.size(), 33u);
   const auto e = errors_against_gt(dir, run);
-  // Target <= 5 mm; measured 3.6 mm (tracker seeds 1-5: 3.5-4.9 mm; global shutter 5.2-6.3 mm).
+  // Target <= 5 mm; measured 3.4 mm (session 16, tracker seeds 1-3: 3.41-3.54 mm).
   EXPECT_LE(e.ate.rmse, 0.005) << "ATE " << e.ate.rmse;
   EXPECT_LT(e.rpe_rot_deg.rmse, 1.5) << "RPE rotation " << e.rpe_rot_deg.rmse << " deg over 1 s";
 }
@@ -92,7 +95,7 @@ TEST(PtamRealData, TumFr2DeskTracksMostFrames) {
   const auto run = run_sequence(dir);
   EXPECT_EQ(run.frames, 20);
   // PTAM's code: 13 of 20, 19.7 mm. Measured here: 20 of 20 (4 posed before initialisation),
-  // ATE 4.7 mm (target 8 mm). From a static-camera start alone the first frame after the
+  // ATE 3.6 mm with the readout estimated (4.0 mm without; target 8 mm). From a static-camera start alone the first frame after the
   // initialisation (10 Hz, moving) is 46 mm off and the ATE 12.6 mm: that frame is not GOOD, so
   // the motion measured on the initialisation's posed frames is tried too.
   EXPECT_GE(run.poses.size(), 18u);

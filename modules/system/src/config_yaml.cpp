@@ -121,6 +121,9 @@ void visit_fields(V& v, tracking::TrackerConfig& c) {
   v.section("initialiser", [&](auto& sub) { visit_fields(sub, c.initialiser); });
   v.section("pose", [&](auto& sub) { visit_fields(sub, c.pose); });
   v("rolling_shutter_readout_s", c.rolling_shutter_readout_s);
+  v.named("rolling_shutter_estimate", c.rolling_shutter_estimate, [](const std::string& t) { return tracking::parse_readout_estimation(t); },
+          [](tracking::TrackerConfig::ReadoutEstimation e) { return tracking::to_string(e); });
+  v("rolling_shutter_prior_information", c.rolling_shutter_prior_information);
   v("dim_max_zmssd_per_energy", c.dim_max_zmssd_per_energy);
   v("velocity_decay", c.velocity_decay);
   v("rotation_estimator", c.rotation_estimator);

@@ -131,4 +131,63 @@ PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const 
   return out;
 }
 
+ReadoutObservation readout_observation(const Camera& camera, const SE3& T_c_w, const SE3& T_c_w_previous,
+                                       const std::vector<PoseMeasurement>& ms, const std::vector<double>& weights,
+                                       const std::vector<double>& row_per_readout, double readout) {
+  ReadoutObservation out;
+  out.estimate = readout;
+  if (ms.size() != weights.size() || ms.size() != row_per_readout.size()) return out;
+  const Vec6 d = (T_c_w * T_c_w_previous.inverse()).log();
+  if (!(d.norm() > 1e-9)) return out;  // no motion: every row is seen from the same pose
+  Mat6 A = Mat6::Zero();
+  Vec6 B = Vec6::Zero(), b_p = Vec6::Zero();
+  double C = 0.0, b_r = 0.0;
+  int used = 0;
+  for (size_t i = 0; i < ms.size(); ++i) {
+    if (!(weights[i] > 0)) continue;
+    const double row_time = readout * row_per_readout[i];
+    const Vec3 p = T_c_w * ms[i].p_w;
+    const Vec3 moved = d.head<3>() + d.tail<3>().cross(p);  // the point's motion over the interval
+    const Vec3 p_c = p + row_time * moved;
+    Mat23 J_proj;
+    const auto uv = camera.project(p_c, &J_proj);
+    if (!uv) continue;
+    const double inv_sigma = 1.0 / ms[i].sigma_px;
+    Vec2 e = (ms[i].uv - *uv) * inv_sigma;
+    Mat26 J_p = (inv_sigma * (1.0 + row_time)) * J_proj * SE3::point_jacobian_left(p_c);
+    Vec2 J_r = (inv_sigma * row_per_readout[i]) * J_proj * moved;
+    if (!ms[i].depth_axis_w.isZero()) {
+      const Mat2 W = whitening(ms[i], J_proj, T_c_w.so3());
+      e = W * e;
+      J_p = W * J_p;
+      J_r = W * J_r;
+    }
+    const double w = weights[i];
+    A.noalias() += w * J_p.transpose() * J_p;
+    B.noalias() += w * J_p.transpose() * J_r;
+    b_p.noalias() += w * J_p.transpose() * e;
+    C += w * J_r.squaredNorm();
+    b_r += w * J_r.dot(e);
+    ++used;
+  }
+  if (used < 4) return out;
+  const auto ldlt = (A + 1e-9 * Mat6::Identity()).ldlt();
+  const double information = C - B.dot(ldlt.solve(B));
+  const double gradient = b_r - B.dot(ldlt.solve(b_p));
+  if (!(information > 0) || !std::isfinite(gradient)) return out;
+  out.information = information;
+  out.estimate = readout + gradient / information;
+  return out;
+}
+
+void ReadoutEstimator::add(const ReadoutObservation& o, double interval_s) {
+  if (!(o.information > 0) || !std::isfinite(o.estimate) || !(interval_s > 0)) return;
+  max_s_ = max_s_ > 0 ? std::min(max_s_, interval_s) : interval_s;
+  if (std::abs(o.estimate - readout_) > max_s_) return;
+  sum_ += o.information * o.estimate;
+  information_ += o.information;
+  ++observations_;
+  readout_ = std::clamp(sum_ / information_, 0.0, max_s_);
+}
+
 }  // namespace aeroptam::tracking

@@ -23,6 +23,28 @@ const char* to_string(TrackingStatus s) {
   return "?";
 }
 
+Result<TrackerConfig::ReadoutEstimation> parse_readout_estimation(const std::string& text) {
+  using E = TrackerConfig::ReadoutEstimation;
+  if (text == "off") return E::kOff;
+  if (text == "on") return E::kOn;
+  if (text == "auto") return E::kAuto;
+  return make_error("", "", "expected off, on or auto, got '" + text + "'");
+}
+
+const char* to_string(TrackerConfig::ReadoutEstimation e) {
+  switch (e) {
+    case TrackerConfig::ReadoutEstimation::kOff: return "off";
+    case TrackerConfig::ReadoutEstimation::kOn: return "on";
+    case TrackerConfig::ReadoutEstimation::kAuto: return "auto";
+  }
+  return "auto";
+}
+
+void resolve_readout_estimation(TrackerConfig& config, bool rolling_shutter_declared) {
+  using E = TrackerConfig::ReadoutEstimation;
+  if (config.rolling_shutter_estimate == E::kAuto) config.rolling_shutter_estimate = rolling_shutter_declared ? E::kOn : E::kOff;
+}
+
 Status TrackerConfig::validate() const {
   if (auto s = pyramid.validate(); !s) return s;
   if (auto s = fast.validate(); !s) return s;
@@ -49,6 +71,8 @@ Status TrackerConfig::validate() const {
   if (lost_after_bad_frames < 1) return make_error("", "lost_after_bad_frames", "expected at least 1");
   if (!(rolling_shutter_readout_s >= 0 && rolling_shutter_readout_s < 1))
     return make_error("", "rolling_shutter_readout_s", "expected seconds in [0, 1) (0 = global shutter)");
+  if (!(rolling_shutter_prior_information >= 0 && std::isfinite(rolling_shutter_prior_information)))
+    return make_error("", "rolling_shutter_prior_information", "expected a finite number >= 0");
   if (initial_velocity_frames < 0) return make_error("", "initial_velocity_frames", "expected >= 0 (0 = PTAM's zero velocity only)");
   if (consistent_min_inliers < 0) return make_error("", "consistent_min_inliers", "expected >= 0 (0 = off)");
   if (!(consistent_min_fraction > 0 && consistent_min_fraction <= 1))
@@ -103,7 +127,8 @@ Tracker::Tracker(const Camera& camera, TrackerConfig config, const map::Map& map
       inbox_(inbox),
       detector_(make_detector(camera_, config_)),
       initialiser_(camera, config_.initialiser, [this](map::FrameFeatures& f) { make_candidates(f); }, config_.fast.mask),
-      rng_(config_.seed) {
+      rng_(config_.seed),
+      readout_(config_.rolling_shutter_readout_s, config_.rolling_shutter_prior_information) {
   AEROPTAM_CHECK(config_.validate().ok(), config_.validate().error().message);
 }
 
@@ -169,10 +194,11 @@ double Tracker::coarse_ratio(const Attempt& a) const {
   return att_c > config_.min_coarse_attempted ? static_cast<double>(fnd_c) / att_c : 1.0;
 }
 
-Tracker::RowTimes Tracker::row_times(double t, double t_previous) const {
+Tracker::RowTimes Tracker::row_times(double t, double t_previous, double readout) const {
   RowTimes r;
-  if (config_.rolling_shutter_readout_s > 0 && t > t_previous) {
-    r.per_px = config_.rolling_shutter_readout_s / ((t - t_previous) * camera_.height());
+  if (t > t_previous) {
+    r.per_px_per_readout = 1.0 / ((t - t_previous) * camera_.height());
+    r.per_px = readout * r.per_px_per_readout;
     r.mid_row = 0.5 * (camera_.height() - 1);
   }
   return r;
@@ -195,7 +221,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   map::FindConfig find_config = config_.find;
   find_config.max_zmssd_per_energy = energy_gate(f);
   // Rolling shutter: against the previous tracked pose (none after a recovery: it is a guess).
-  const RowTimes rows = after_recovery || !pose_t_ ? RowTimes{} : row_times(f.t, *pose_t_);
+  const RowTimes rows = after_recovery || !pose_t_ ? RowTimes{} : row_times(f.t, *pose_t_, readout_.readout());
   const SE3* T_previous = rows.rolling() ? &T_c_w_ : nullptr;
   // The points' depth uncertainty (MapPoint::depth_axis_w, zero unless the mapper sets it) in the
   // pose update, not on low-contrast frames: there it cost the dim pillars pass 654 -> 500 frames
@@ -338,6 +364,11 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       }
       if (!depths.empty()) b.median_depth = upper_median(depths);
       b.quality = assess(b, false);
+      if (estimating_readout() && rows.per_px_per_readout > 0) {
+        std::vector<double> per_readout(ms.size());
+        for (size_t i = 0; i < ms.size(); ++i) per_readout[i] = (ms[i].uv.y() - rows.mid_row) * rows.per_px_per_readout;
+        b.readout = readout_observation(camera_, b.T_c_w, T_c_w_, ms, upd.weights, per_readout, readout_.readout());
+      }
       return b;
     };
     const bool drop = config_.drop_diverged;
@@ -443,6 +474,7 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   r.index = frame_index_;
   r.t = frame->t;
   r.map_id = map_epoch_;
+  r.readout_s = readout_.readout();
   r.energy_gated = energy_gate(*frame) > 0;
   for (int l = 0; l < map::kLevels; ++l) {
     r.corners[static_cast<size_t>(l)] = l < frame->corners.num_levels ? static_cast<int>(frame->corners.levels[static_cast<size_t>(l)].size()) : 0;
@@ -492,7 +524,17 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
       last_keyframe_frame_ = frame_index_;
       r.initialised_here = frame.get() == snap->keyframes.back().features.get();
       const TrailHistory history = std::exchange(init_history_, {});
-      r.backfilled = backfill(*snap, history, !r.initialised_here);
+      if (estimating_readout()) {
+        // The backfilled frames tell the readout too; they are posed again with its estimate.
+        std::vector<std::pair<ReadoutObservation, double>> observations;
+        const double before = readout_.readout();
+        r.backfilled = backfill(*snap, history, !r.initialised_here, before, &observations);
+        for (const auto& [o, interval] : observations) readout_.add(o, interval);
+        if (readout_.readout() != before) r.backfilled = backfill(*snap, history, !r.initialised_here, readout_.readout(), nullptr);
+      } else {
+        r.backfilled = backfill(*snap, history, !r.initialised_here, readout_.readout(), nullptr);
+      }
+      r.readout_s = readout_.readout();
       if (r.initialised_here) {
         // The first frame's other prediction (see the tracking stage): the initialisation may
         // end in the middle of a fast move.
@@ -597,6 +639,8 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     return r;
   }
   bad_frames_ = 0;
+  if (estimating_readout() && a.quality == TrackingStatus::kGood && pose_t_) readout_.add(a.readout, frame->t - *pose_t_);
+  r.readout_s = readout_.readout();
   previous_coarse_ratio_ = coarse_ratio(a);
   const Vec6 delta = (a.T_c_w * T_c_w_.inverse()).log();
   velocity_ = config_.velocity_decay * (0.5 * delta + 0.5 * velocity_);
@@ -629,8 +673,9 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
 // the point's source pixel in the first keyframe), starting from the previous frame's pose.
 // Frames with fewer than min_inliers inliers get no pose (and later ones start from the last
 // pose found).
-std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& snap, const TrailHistory& h,
-                                                      bool with_second_view) const {
+std::vector<std::pair<double, SE3>> Tracker::backfill(
+    const map::MapSnapshot& snap, const TrailHistory& h, bool with_second_view, double readout,
+    std::vector<std::pair<ReadoutObservation, double>>* observations) const {
   std::vector<std::pair<double, SE3>> out;
   if (snap.keyframes.size() < 2 || h.reference_uv.empty()) return out;
   const auto& kf0 = snap.keyframes.front();
@@ -650,7 +695,7 @@ std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& sn
   std::vector<PoseMeasurement> ms;
   for (const TrailFrame& f : h.frames) {
     // Rolling shutter against the previous posed frame, as in tracking.
-    const RowTimes rows = row_times(f.t, t_T);
+    const RowTimes rows = row_times(f.t, t_T, readout);
     ms.clear();
     for (size_t j = 0; j < f.trail.size(); ++j) {
       const map::MapPoint* p = f.trail[j] < point_of.size() ? point_of[f.trail[j]] : nullptr;
@@ -659,6 +704,11 @@ std::vector<std::pair<double, SE3>> Tracker::backfill(const map::MapSnapshot& sn
     if (static_cast<int>(ms.size()) < config_.min_inliers) continue;
     const PoseUpdateResult pr = update_pose(camera_, T, ms, config_.pose, rows.rolling() ? &T : nullptr);
     if (pr.inliers < config_.min_inliers) continue;
+    if (observations && rows.per_px_per_readout > 0) {
+      std::vector<double> per_readout(ms.size());
+      for (size_t i = 0; i < ms.size(); ++i) per_readout[i] = (ms[i].uv.y() - rows.mid_row) * rows.per_px_per_readout;
+      observations->emplace_back(readout_observation(camera_, pr.T_c_w, T, ms, pr.weights, per_readout, readout), f.t - t_T);
+    }
     T = pr.T_c_w;
     t_T = f.t;
     out.emplace_back(f.t, T);

@@ -127,6 +127,91 @@ TEST(PoseUpdate, RollingShutterFormRecoversThePoseOfAMovingCamera) {
   const auto same = update_pose(cam, init, zero, config, &T_prev);
   EXPECT_LT((same.T_c_w.translation() - global.T_c_w.translation()).norm(), 1e-12);
 }
+
+// Exact pixels of a camera moving by d over a 1/30 s interval whose rows are read out over
+// `readout_s` (0: a global shutter); row v is seen from exp(tau(v) d) T_true, tau(v) = readout_s
+// (v - 239.5) / (480 dt). Each measurement's row_time is that of `assumed_s`.
+struct RollingScene {
+  SE3 T_prev, T_true;
+  std::vector<PoseMeasurement> ms;
+  std::vector<double> row_per_readout;  // tau(v) / readout
+};
+
+constexpr double kInterval = 1.0 / 30.0;
+
+RollingScene make_rolling_scene(double readout_s, double assumed_s, const Vec6& d) {
+  const Camera cam = test_camera();
+  RollingScene s;
+  s.T_prev = SE3(SO3::exp(Vec3(0.02, 0.1, -0.03)), Vec3(-0.1, 0.05, 0.1));
+  s.T_true = SE3::exp(d) * s.T_prev;
+  auto per_readout = [](double v) { return (v - 239.5) / (480.0 * kInterval); };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  while (s.ms.size() < 300) {
+    const Vec3 p_w = s.T_true.inverse() * Vec3(1.5 * u(rng), 1.1 * u(rng), 3.0 + u(rng));
+    std::optional<Vec2> uv = cam.project(s.T_true * p_w);
+    for (int it = 0; it < 20 && uv; ++it) uv = cam.project(SE3::exp(readout_s * per_readout(uv->y()) * d) * (s.T_true * p_w));
+    if (!uv || !cam.in_image(*uv)) continue;
+    s.ms.push_back({p_w, *uv, 1.0, assumed_s * per_readout(uv->y())});
+    s.row_per_readout.push_back(per_readout(uv->y()));
+  }
+  return s;
+}
+
+ReadoutObservation observe(const RollingScene& s, double assumed_s) {
+  const Camera cam = test_camera();
+  PoseUpdateConfig config;
+  config.iterations = 20;
+  const auto upd = update_pose(cam, s.T_true, s.ms, config, assumed_s > 0 ? &s.T_prev : nullptr);
+  return readout_observation(cam, upd.T_c_w, s.T_prev, s.ms, upd.weights, s.row_per_readout, assumed_s);
+}
+
+TEST(PoseUpdate, ReadoutObservationRecoversTheReadoutTimeOfAMovingCamera) {
+  const Vec6 d = (Vec6() << 0.04, -0.01, 0.02, 0.01, -0.025, 0.005).finished();  // 4.6 cm, 1.6 deg per frame
+  const double readout = 0.8 * kInterval;
+  // Tracked with a global shutter (readout 0) the residuals still tell the readout; from its own
+  // value the estimate stays there (the fixed point the tracker's fusion converges to).
+  const auto from_zero = observe(make_rolling_scene(readout, 0.0, d), 0.0);
+  ASSERT_GT(from_zero.information, 0.0);
+  EXPECT_NEAR(from_zero.estimate, readout, 0.1 * readout);
+  const auto from_true = observe(make_rolling_scene(readout, readout, d), readout);
+  EXPECT_NEAR(from_true.estimate, readout, 0.02 * readout);
+  const auto from_half = observe(make_rolling_scene(readout, 0.5 * readout, d), 0.5 * readout);
+  EXPECT_NEAR(from_half.estimate, readout, 0.05 * readout);
+  // A global-shutter camera: about zero, whatever the starting value.
+  EXPECT_NEAR(observe(make_rolling_scene(0.0, 0.0, d), 0.0).estimate, 0.0, 0.02 * readout);
+  EXPECT_NEAR(observe(make_rolling_scene(0.0, readout, d), readout).estimate, 0.0, 0.05 * readout);
+  // Without motion the rows are all seen from one pose: nothing to tell.
+  const auto still = observe(make_rolling_scene(readout, 0.0, Vec6::Zero()), 0.0);
+  EXPECT_EQ(still.information, 0.0);
+  EXPECT_EQ(still.estimate, 0.0);
+  // Faster motion, more information.
+  EXPECT_GT(observe(make_rolling_scene(readout, 0.0, 2.0 * d), 0.0).information, 3.0 * from_zero.information);
+}
+
+TEST(PoseUpdate, ReadoutEstimatorFusesByInformationClampsAndIgnoresWildFrames) {
+  ReadoutEstimator e(0.0, 1.0);
+  e.add({0.010, 1.0}, kInterval);
+  EXPECT_NEAR(e.readout(), 0.005, 1e-12);  // half prior, half observation
+  e.add({0.020, 2.0}, kInterval);
+  EXPECT_NEAR(e.readout(), (0.010 + 0.040) / 4.0, 1e-12);
+  EXPECT_EQ(e.observations(), 2);
+  // More than one frame interval from the estimate: a wrong pose, ignored.
+  e.add({0.5, 100.0}, kInterval);
+  EXPECT_EQ(e.observations(), 2);
+  // No information, or no interval: nothing.
+  e.add({0.02, 0.0}, kInterval);
+  e.add({0.02, 1.0}, 0.0);
+  EXPECT_EQ(e.observations(), 2);
+  // Clamped to [0, the shortest interval]: a readout longer than the frame period is impossible.
+  ReadoutEstimator f(0.0, 0.0);
+  f.add({-0.004, 5.0}, kInterval);
+  EXPECT_EQ(f.readout(), 0.0);
+  ReadoutEstimator g(0.03, 1.0);
+  g.add({0.045, 10.0}, kInterval);
+  EXPECT_DOUBLE_EQ(g.readout(), kInterval);
+}
+
 }  // namespace
 }  // namespace aeroptam::tracking
 

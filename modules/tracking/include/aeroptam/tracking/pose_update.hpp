@@ -70,4 +70,43 @@ struct PoseUpdateResult {
 PoseUpdateResult update_pose(const Camera& camera, const SE3& T_c_w_init, const std::vector<PoseMeasurement>& ms,
                              const PoseUpdateConfig& config, const SE3* T_c_w_previous = nullptr);
 
+/// What one frame says about a rolling shutter's readout time, the pose left free.
+struct ReadoutObservation {
+  double estimate = 0.0;     ///< readout time (s) that fits this frame best, to first order
+  double information = 0.0;  ///< its information, 1 / variance in s^-2 at unit residual scale; 0: none
+};
+
+/// The readout time's Gauss-Newton step at the final pose of update_pose, with the pose's six
+/// degrees of freedom eliminated (Schur complement): how much a different readout would explain
+/// of the residuals that no single pose explains. Measurement i's row time is `readout` x
+/// row_per_readout[i] (its ms[i].row_time, or zero for readout 0); `weights` are update_pose's
+/// final weights (0 = not used); the motion is that of update_pose's rolling-shutter form, from
+/// T_c_w_previous. A frame without motion, or with fewer than 4 weighted measurements, has no
+/// information.
+ReadoutObservation readout_observation(const Camera& camera, const SE3& T_c_w, const SE3& T_c_w_previous,
+                                       const std::vector<PoseMeasurement>& ms, const std::vector<double>& weights,
+                                       const std::vector<double>& row_per_readout, double readout);
+
+/// The camera's readout time from the frames' ReadoutObservations: their information-weighted
+/// mean with a prior, clamped to [0, the shortest frame interval seen] (a video camera reads a
+/// frame out within its frame period). An observation more than one interval from the current
+/// estimate is ignored (a frame whose pose is wrong says nothing about the camera).
+class ReadoutEstimator {
+ public:
+  ReadoutEstimator(double prior_s, double prior_information)
+      : sum_(prior_s * prior_information), information_(prior_information), readout_(prior_s) {}
+  /// One frame's observation; `interval_s` is the time since the frame its motion is measured from.
+  void add(const ReadoutObservation& o, double interval_s);
+  double readout() const { return readout_; }
+  double information() const { return information_; }
+  int observations() const { return observations_; }
+
+ private:
+  double sum_;
+  double information_;
+  double readout_;
+  double max_s_ = 0.0;  // 0 until the first interval
+  int observations_ = 0;
+};
+
 }  // namespace aeroptam::tracking

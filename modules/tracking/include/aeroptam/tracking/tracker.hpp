@@ -45,6 +45,15 @@ struct TrackerConfig {
   /// at the motion since the previous tracked frame (update_pose's rolling-shutter form), on
   /// frames that follow a tracked one.
   double rolling_shutter_readout_s = 0.0;
+  /// The readout estimated online (ReadoutEstimator) from every GOOD frame's residuals, the pose
+  /// left free, and from the initialisation's backfilled frames (posed twice: again with the
+  /// estimate), starting from rolling_shutter_readout_s. kAuto is for the caller to resolve from
+  /// the calibration (aeroptam run: on for a declared rolling shutter); the tracker treats it as off.
+  enum class ReadoutEstimation { kOff, kOn, kAuto };
+  ReadoutEstimation rolling_shutter_estimate = ReadoutEstimation::kAuto;
+  /// The starting readout's weight, in the observations' units (a GOOD 640x480 frame of TUM fr1
+  /// brings 3e4..7e5).
+  double rolling_shutter_prior_information = 1e5;
   /// Motion model: v <- decay (0.5 delta + 0.5 v) per frame (PTAM: 0.9).
   double velocity_decay = 0.9;
   /// PTAM's rotation estimator (Tracker.UseRotationEstimator, on in PTAM): the rotation of the
@@ -189,6 +198,13 @@ struct TrackerConfig {
 };
 
 /// Per-frame outcome, for outputs and tests.
+/// "off", "on", "auto" (TrackerConfig::rolling_shutter_estimate).
+Result<TrackerConfig::ReadoutEstimation> parse_readout_estimation(const std::string& text);
+const char* to_string(TrackerConfig::ReadoutEstimation e);
+/// Resolves rolling_shutter_estimate's kAuto from the calibration: on when it declares a rolling
+/// shutter, else off (kOn and kOff stay).
+void resolve_readout_estimation(TrackerConfig& config, bool rolling_shutter_declared);
+
 struct FrameResult {
   std::int64_t index = 0;
   double t = 0;
@@ -213,6 +229,9 @@ struct FrameResult {
   /// The energy gate checked this frame's matches (with either ratio: max_zmssd_per_energy, or
   /// dim_max_zmssd_per_energy below energy_gate_min_fast_threshold).
   bool energy_gated = false;
+  /// The rolling shutter's readout time after this frame, s (the estimate with
+  /// rolling_shutter_estimate, else rolling_shutter_readout_s).
+  double readout_s = 0.0;
   /// The pose's map frame in the first map's frame (set by System: identity for map 0, for a later
   /// map the junction with the one before, see System::process).
   Sim3 S_w0_w;
@@ -261,6 +280,7 @@ class Tracker {
     bool coarse = false;
     TrackingStatus quality = TrackingStatus::kLost;
     double median_depth = 1.0;
+    ReadoutObservation readout;  // the rolling shutter's readout as this pose update sees it
   };
   Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
                      bool after_recovery);
@@ -271,11 +291,12 @@ class Tracker {
   /// update runs against the pose of t_previous; zero everywhere for a global shutter.
   struct RowTimes {
     double per_px = 0.0;
+    double per_px_per_readout = 0.0;  // per_px / readout: d row_time / d readout per row
     double mid_row = 0.0;
     bool rolling() const { return per_px > 0.0; }
     double of(const Vec2& uv) const { return (uv.y() - mid_row) * per_px; }
   };
-  RowTimes row_times(double t, double t_previous) const;
+  RowTimes row_times(double t, double t_previous, double readout) const;
   /// The energy gate's ratio for this frame's matches (energy_gate_min_fast_threshold chooses
   /// between find.max_zmssd_per_energy and dim_max_zmssd_per_energy; 0 = no gate).
   double energy_gate(const map::FrameFeatures& f) const;
@@ -287,8 +308,14 @@ class Tracker {
                   FrameResult& r);
   bool want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
   void make_candidates(map::FrameFeatures& f, bool with_weak = false);
-  std::vector<std::pair<double, SE3>> backfill(const map::MapSnapshot& snap, const TrailHistory& h,
-                                               bool with_second_view) const;
+  /// With `readout` as the rolling shutter's; each posed frame's ReadoutObservation and interval
+  /// go to `observations` when given.
+  std::vector<std::pair<double, SE3>> backfill(const map::MapSnapshot& snap, const TrailHistory& h, bool with_second_view,
+                                               double readout,
+                                               std::vector<std::pair<ReadoutObservation, double>>* observations) const;
+  bool estimating_readout() const {
+    return config_.rolling_shutter_estimate == TrackerConfig::ReadoutEstimation::kOn;
+  }
 
   Camera camera_;
   TrackerConfig config_;
@@ -313,6 +340,8 @@ class Tracker {
   SE3 T_c_w_;
   /// Time of T_c_w_ when it is a tracked pose (not a prediction kept through a bad frame).
   std::optional<double> pose_t_;
+  /// The rolling shutter's readout (a camera property: kept across map resets).
+  ReadoutEstimator readout_;
   image::SmallBlurryImage previous_sbi_;  // the last frame's thumbnail (rotation estimator)
   Vec6 velocity_ = Vec6::Zero();  // log(T_k T_{k-1}^-1), decayed
   double previous_coarse_ratio_ = 1.0;  // the last tracked frame's coarse_ratio()
