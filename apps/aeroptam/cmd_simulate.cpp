@@ -30,6 +30,7 @@ struct SimulateArgs {
   std::string camera_model = "radtan";
   int blur = 0;
   double exposure_jitter = 0.0;
+  double rolling_shutter = 0.0;
   std::vector<std::string> blackouts;
   int frames = 0;
   int supersample = 2;
@@ -94,6 +95,7 @@ int run_simulate(const SimulateArgs& a) {
   opt.rate_hz = a.rate;
   opt.blur_samples = a.blur;
   opt.exposure_jitter = a.exposure_jitter;
+  opt.rolling_shutter_readout = a.rolling_shutter;
   opt.max_frames = a.frames;
   opt.render.supersample = a.supersample;
   for (const auto& b : a.blackouts) {
@@ -171,6 +173,9 @@ void register_simulate(CLI::App& app, Action& action) {
   cmd->add_option("--camera-model", args->camera_model, "pinhole, radtan, atan or equidistant")->capture_default_str();
   cmd->add_option("--blur", args->blur, "motion blur: sub-frames averaged over the exposure (0 = off)")->capture_default_str();
   cmd->add_option("--exposure-jitter", args->exposure_jitter, "std of the per-frame log exposure (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--rolling-shutter", args->rolling_shutter,
+                  "rolling shutter: seconds from the first row's exposure to the last's (0 = global shutter; calib.yaml says which)")
       ->capture_default_str();
   cmd->add_option("--blackout", args->blackouts, "START:DURATION in seconds of black frames (repeatable)");
   cmd->add_option("--frames", args->frames, "stop after this many frames (0 = the whole flight)")->capture_default_str();

@@ -99,11 +99,15 @@ Status SequenceOptions::validate() const {
   for (const auto& [start, duration] : blackouts)
     if (!(start >= 0 && duration > 0)) return make_error("", "blackout", "expected START:DURATION with START >= 0 and DURATION > 0 s");
   if (max_frames < 0) return make_error("", "frames", "expected a frame count >= 0");
+  if (!(rolling_shutter_readout >= 0 && rolling_shutter_readout < 1.0 / rate_hz))
+    return make_error("", "rolling-shutter", "expected a readout time in [0, one frame interval) s");
+  if (rolling_shutter_bands < 2 || rolling_shutter_bands > 1024)
+    return make_error("", "rolling-shutter-bands", "expected 2..1024 bands of rows");
   return render.validate();
 }
 
 Status write_calib_yaml(const std::filesystem::path& path, const Camera& camera, double rate_hz,
-                        const std::vector<std::string>& comment) {
+                        const std::vector<std::string>& comment, double rolling_shutter_readout) {
   std::string s;
   for (const auto& c : comment) s += "# " + c + "\n";
   s += "camera_model: pinhole\n";
@@ -123,7 +127,9 @@ Status write_calib_yaml(const std::filesystem::path& path, const Camera& camera,
     s += fmt::format("distortion_coeffs: [{:.9f}, {:.9f}, {:.9f}, {:.9f}]\n", e->k1, e->k2, e->k3, e->k4);
   }
   s += fmt::format("rate_hz: {}\n", rate_hz);
-  s += "color: mono8\nshutter: global                   # simulated\n";
+  s += "color: mono8\n";
+  s += rolling_shutter_readout > 0 ? fmt::format("shutter: rolling                  # simulated, readout {} s\n", rolling_shutter_readout)
+                                   : std::string("shutter: global                   # simulated\n");
   auto f = open_for_writing(path);
   if (!f) return f.error();
   return put(f->get(), s, path);
@@ -157,6 +163,36 @@ Status write_obstacles_yaml(const std::filesystem::path& path, const Scene& scen
   return put(f->get(), s, path);
 }
 
+RenderOutput render_frame(Renderer& renderer, const Flight& flight, double t, const SequenceOptions& options,
+                          const FrameSettings& settings) {
+  const double exposure_time = options.light == LightMode::kDim ? options.exposure_time_dim : options.exposure_time_normal;
+  // The image exposed around time t_exp (with motion blur across the exposure).
+  auto render_at = [&](double t_exp) {
+    if (options.blur_samples > 1 && exposure_time > 0) {
+      std::vector<SE3> poses;
+      for (int j = 0; j < options.blur_samples; ++j) {
+        const double dt = exposure_time * ((j + 0.5) / options.blur_samples - 0.5);
+        poses.push_back(flight.camera_pose(t_exp + dt));
+      }
+      return renderer.render_blurred(poses, settings);
+    }
+    return renderer.render(flight.camera_pose(t_exp), settings);
+  };
+  if (!(options.rolling_shutter_readout > 0)) return render_at(t);
+  // Each band of rows from the pose of its middle row's time, with the same sensor noise.
+  const int h = renderer.camera().height();
+  const int bands = std::min(h, options.rolling_shutter_bands);
+  RenderOutput frame;
+  frame.image = cv::Mat(h, renderer.camera().width(), CV_8UC1);
+  for (int b = 0; b < bands; ++b) {
+    const int r0 = b * h / bands, r1 = (b + 1) * h / bands;
+    const double v_mid = 0.5 * (r0 + r1 - 1);
+    const RenderOutput part = render_at(t + options.rolling_shutter_readout * (v_mid - 0.5 * (h - 1)) / h);
+    part.image.rowRange(r0, r1).copyTo(frame.image.rowRange(r0, r1));
+  }
+  return frame;
+}
+
 Result<SequenceSummary> write_sequence(const Scene& scene, const Flight& flight, const Camera& camera,
                                        const SequenceOptions& options, const std::filesystem::path& out_dir) {
   if (const Status s = options.validate(); !s.ok()) return s.error();
@@ -186,6 +222,8 @@ Result<SequenceSummary> write_sequence(const Scene& scene, const Flight& flight,
                      total, (total - 1) / options.rate_hz, options.blur_samples, options.exposure_time_normal,
                      options.exposure_time_dim);
     s += fmt::format("exposure_jitter: {}\nsupersample: {}\n", options.exposure_jitter, options.render.supersample);
+    s += fmt::format("rolling_shutter_readout_s: {}\nrolling_shutter_bands: {}\n", options.rolling_shutter_readout,
+                     options.rolling_shutter_bands);
     s += "blackouts: [";
     for (std::size_t i = 0; i < options.blackouts.size(); ++i)
       s += fmt::format("{}[{}, {}]", i ? ", " : "", options.blackouts[i].first, options.blackouts[i].second);
@@ -202,7 +240,8 @@ Result<SequenceSummary> write_sequence(const Scene& scene, const Flight& flight,
   if (const Status s = write_calib_yaml(out_dir / "calib.yaml", camera, options.rate_hz,
                                         {"Simulated AR.Drone 2.0-like front camera (aeroptam simulate), model " + model,
                                          "scene " + scene.name + ", flight " + flight.name() + ", light " + light,
-                                         "Pixel centre convention: the top-left pixel's centre is (0, 0) (OpenCV)."});
+                                         "Pixel centre convention: the top-left pixel's centre is (0, 0) (OpenCV)."},
+                                        options.rolling_shutter_readout);
       !s.ok())
     return s.error();
   if (const Status s = write_obstacles_yaml(out_dir / "obstacles.yaml", scene); !s.ok()) return s.error();
@@ -233,7 +272,6 @@ Result<SequenceSummary> write_sequence(const Scene& scene, const Flight& flight,
   std::mt19937_64 jitter_rng(mix(options.seed ^ 0x1D872B41ULL));
   std::normal_distribution<double> gauss(0.0, 1.0);
   double log_exposure = 0.0;
-  const double exposure_time = options.light == LightMode::kDim ? options.exposure_time_dim : options.exposure_time_normal;
   std::vector<int> compression{cv::IMWRITE_PNG_COMPRESSION, 3, cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_DEFAULT};
 
   for (int k = 0; k < total; ++k) {
@@ -253,17 +291,7 @@ Result<SequenceSummary> write_sequence(const Scene& scene, const Flight& flight,
     fs.blackout = blackout;
     fs.want_depth = false;
     const SE3 T_w_c = flight.camera_pose(t);
-    RenderOutput frame;
-    if (options.blur_samples > 1 && exposure_time > 0) {
-      std::vector<SE3> poses;
-      for (int j = 0; j < options.blur_samples; ++j) {
-        const double dt = exposure_time * ((j + 0.5) / options.blur_samples - 0.5);
-        poses.push_back(flight.camera_pose(t + dt));
-      }
-      frame = renderer->render_blurred(poses, fs);
-    } else {
-      frame = renderer->render(T_w_c, fs);
-    }
+    const RenderOutput frame = render_frame(*renderer, flight, t, options, fs);
     const std::string name = fmt::format("{:06d}.png", k);
     const fs::path image_path = out_dir / "images" / name;
     try {

@@ -200,6 +200,63 @@ TEST(Sequence, TruthDistancesAgreeWithAnIndependentComputation) {
   EXPECT_GT(closing, 10);    // and closes in at a walking pace for a while
 }
 
+TEST(Sequence, ARollingShutterExposesEachBandOfRowsAtItsOwnTime) {
+  // 2 Hz, so that 12 frames span the take-off and the approach and a 0.2 s readout moves the
+  // camera visibly between the first and the last rows; 15 bands of 6 of the 90 rows: the middle
+  // band (rows 42..47, centred on row 44.5) is exposed at the frame's time, the others are not.
+  auto scene = load_builtin_scene("meeting-room");
+  ASSERT_TRUE(scene.ok());
+  auto flight = make_flight("approach-chairs", *scene, 3);
+  ASSERT_TRUE(flight.ok());
+  auto cam = default_camera("radtan", 160, 90);
+  ASSERT_TRUE(cam.ok());
+  SequenceOptions opt;
+  opt.light = LightMode::kNormal;
+  opt.rate_hz = 2;
+  opt.max_frames = 12;
+  const fs::path dir = testing::temp_dir();
+  ASSERT_TRUE(write_sequence(*scene, *flight, *cam, opt, dir / "global").ok());
+  opt.rolling_shutter_readout = 0.2;
+  opt.rolling_shutter_bands = 15;
+  ASSERT_TRUE(write_sequence(*scene, *flight, *cam, opt, dir / "rolling").ok());
+  EXPECT_NE(slurp(dir / "rolling" / "calib.yaml").find("shutter: rolling"), std::string::npos);
+  EXPECT_NE(slurp(dir / "global" / "calib.yaml").find("shutter: global"), std::string::npos);
+  EXPECT_NE(slurp(dir / "rolling" / "sim.yaml").find("rolling_shutter_readout_s: 0.2"), std::string::npos);
+  // The same poses at the frames' times: groundtruth.txt is the middle row's.
+  EXPECT_EQ(slurp(dir / "rolling" / "groundtruth.txt"), slurp(dir / "global" / "groundtruth.txt"));
+  auto image = [&](const char* which, int k) {
+    return cv::imread((dir / which / "images" / fmt_name(k)).string(), cv::IMREAD_UNCHANGED);
+  };
+  int moving = 0;
+  for (int k = 0; k < 12; ++k) {
+    const cv::Mat g = image("global", k);
+    const cv::Mat r = image("rolling", k);
+    ASSERT_FALSE(g.empty());
+    ASSERT_EQ(g.size(), r.size());
+    EXPECT_EQ(cv::norm(g.rowRange(42, 48), r.rowRange(42, 48), cv::NORM_INF), 0.0) << "frame " << k;
+    // The first and last bands see the camera 0.1 s before and after: different images wherever
+    // it moves.
+    if (cv::norm(g.rowRange(0, 6), r.rowRange(0, 6), cv::NORM_L1) > 0 && cv::norm(g.rowRange(84, 90), r.rowRange(84, 90), cv::NORM_L1) > 0)
+      ++moving;
+  }
+  EXPECT_GE(moving, 8);
+  // The top rows are exposed first: the first band is exactly the image of the camera 0.2 x
+  // (2.5 - 44.5) / 90 s before the frame's time, the last band 0.2 x 42 / 90 s after.
+  auto renderer = Renderer::create(*scene, *cam);
+  ASSERT_TRUE(renderer.ok());
+  FrameSettings fs;
+  fs.light = LightMode::kNormal;
+  fs.noise_seed = 5;
+  fs.want_depth = false;
+  const double t = 5.0;  // the approach
+  const cv::Mat frame = render_frame(*renderer, *flight, t, opt, fs).image;
+  const cv::Mat before = renderer->render(flight->camera_pose(t - 0.2 * 42 / 90), fs).image;
+  const cv::Mat after = renderer->render(flight->camera_pose(t + 0.2 * 42 / 90), fs).image;
+  EXPECT_EQ(cv::norm(frame.rowRange(0, 6), before.rowRange(0, 6), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(frame.rowRange(84, 90), after.rowRange(84, 90), cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(frame.rowRange(0, 6), after.rowRange(0, 6), cv::NORM_L1), 0.0);
+}
+
 TEST(Sequence, BadOptionsAreRejected) {
   auto scene = load_builtin_scene("meeting-room");
   ASSERT_TRUE(scene.ok());
@@ -217,6 +274,16 @@ TEST(Sequence, BadOptionsAreRejected) {
   r = write_sequence(*scene, *flight, *cam, opt, testing::temp_dir());
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("blackout"), std::string::npos);
+  opt.blackouts.clear();
+  opt.rolling_shutter_readout = 1.0 / 30;  // the whole frame interval: impossible for a video camera
+  r = write_sequence(*scene, *flight, *cam, opt, testing::temp_dir());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("rolling-shutter"), std::string::npos) << r.error().message;
+  opt.rolling_shutter_readout = 0.01;
+  opt.rolling_shutter_bands = 1;
+  r = write_sequence(*scene, *flight, *cam, opt, testing::temp_dir());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("rolling-shutter-bands"), std::string::npos) << r.error().message;
   EXPECT_FALSE(default_camera("fisheye-ish").ok());
   EXPECT_FALSE(default_camera("radtan", 0, 360).ok());
 }

@@ -47,6 +47,12 @@ struct SequenceOptions {
   double exposure_time_normal = 0.008;  // shutter time in normal light (s), spread of the blur [8 ms]
   double exposure_time_dim = 0.030;     // in dim light: longer, so more blur [30 ms]
   double exposure_jitter = 0.0;      // std of the log exposure (smooth AR(1) per frame) [0 = off]
+  /// Rolling shutter: the rows are exposed one after the other over this time, first row to last
+  /// (s, below one frame interval); row v at t + readout (v - (h - 1) / 2) / h, so the middle row
+  /// is at the frame's time and pose [0 = global shutter]. Rendered in bands of rows, each from
+  /// its middle row's pose (rolling_shutter_bands full renders per frame).
+  double rolling_shutter_readout = 0.0;
+  int rolling_shutter_bands = 16;    // [16]
   std::vector<std::pair<double, double>> blackouts;  // (start, duration) in s: frames are black
   int max_frames = 0;                // stop after this many frames; 0 = the whole flight [0]
   RenderOptions render;
@@ -66,14 +72,21 @@ struct SequenceSummary {
   int blackout_frames = 0;
 };
 
+/// One frame at time t as write_sequence renders it: motion blur across the exposure
+/// (blur_samples) and, with a rolling shutter, each band of rows from its own time; the depth only
+/// without a rolling shutter.
+RenderOutput render_frame(Renderer& renderer, const Flight& flight, double t, const SequenceOptions& options,
+                          const FrameSettings& settings);
+
 /// Renders the flight and writes the sequence folder `out_dir` (created; existing files of the
 /// same names are replaced). Byte-identical output for identical inputs.
 Result<SequenceSummary> write_sequence(const Scene& scene, const Flight& flight, const Camera& camera,
                                        const SequenceOptions& options, const std::filesystem::path& out_dir);
 
 /// calib.yaml in the shared-data format. `comment` lines are written as "# ..." at the top.
+/// `rolling_shutter_readout` > 0 declares a rolling shutter (its readout in a remark).
 Status write_calib_yaml(const std::filesystem::path& path, const Camera& camera, double rate_hz,
-                        const std::vector<std::string>& comment);
+                        const std::vector<std::string>& comment, double rolling_shutter_readout = 0.0);
 /// obstacles.yaml: every scene object with its id (index), name, type, obstacle flag, bounds and
 /// parts (box: centre, size, yaw in degrees; cylinder: base, radius, height), world frame.
 Status write_obstacles_yaml(const std::filesystem::path& path, const Scene& scene);
