@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <optional>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -200,16 +201,27 @@ TEST(Sequence, TruthDistancesAgreeWithAnIndependentComputation) {
   EXPECT_GT(closing, 10);    // and closes in at a walking pace for a while
 }
 
+// The meeting room's approach to the chairs with a default camera (nullopt members on failure).
+struct ApproachChairs {
+  std::optional<Scene> scene;
+  std::optional<Flight> flight;
+  std::optional<Camera> cam;
+};
+ApproachChairs approach_chairs(std::uint64_t seed, const std::string& model, int width, int height) {
+  ApproachChairs a;
+  if (auto scene = load_builtin_scene("meeting-room")) a.scene = std::move(*scene);
+  if (!a.scene) return a;
+  if (auto flight = make_flight("approach-chairs", *a.scene, seed)) a.flight = std::move(*flight);
+  if (auto cam = default_camera(model, width, height)) a.cam = *cam;
+  return a;
+}
+
 TEST(Sequence, ARollingShutterExposesEachBandOfRowsAtItsOwnTime) {
   // 2 Hz, so that 12 frames span the take-off and the approach and a 0.2 s readout moves the
   // camera visibly between the first and the last rows; 15 bands of 6 of the 90 rows: the middle
   // band (rows 42..47, centred on row 44.5) is exposed at the frame's time, the others are not.
-  auto scene = load_builtin_scene("meeting-room");
-  ASSERT_TRUE(scene.ok());
-  auto flight = make_flight("approach-chairs", *scene, 3);
-  ASSERT_TRUE(flight.ok());
-  auto cam = default_camera("radtan", 160, 90);
-  ASSERT_TRUE(cam.ok());
+  const auto [scene, flight, cam] = approach_chairs(3, "radtan", 160, 90);
+  ASSERT_TRUE(scene && flight && cam);
   SequenceOptions opt;
   opt.light = LightMode::kNormal;
   opt.rate_hz = 2;
@@ -258,12 +270,8 @@ TEST(Sequence, ARollingShutterExposesEachBandOfRowsAtItsOwnTime) {
 }
 
 TEST(Sequence, BadOptionsAreRejected) {
-  auto scene = load_builtin_scene("meeting-room");
-  ASSERT_TRUE(scene.ok());
-  auto flight = make_flight("approach-chairs", *scene, 1);
-  ASSERT_TRUE(flight.ok());
-  auto cam = default_camera("pinhole", 64, 36);
-  ASSERT_TRUE(cam.ok());
+  const auto [scene, flight, cam] = approach_chairs(1, "pinhole", 64, 36);
+  ASSERT_TRUE(scene && flight && cam);
   SequenceOptions opt;
   opt.rate_hz = -1;
   auto r = write_sequence(*scene, *flight, *cam, opt, testing::temp_dir());
