@@ -50,6 +50,7 @@ const station = {
   cameraPointsDrawn: 0,
   cameraBoxesDrawn: 0,
   warningActive: false,
+  bannerShown: false,   // active or ended warnings on the banner
   bannerChanges: 0,     // times the warning banner went on or off
   bannerChangedAt: 0,   // performance.now() of the last change
   endedBanner: null,    // the last banner text that showed only ended warnings
@@ -342,11 +343,12 @@ function updateBanner(s) {
   banner.dataset.active = shown ? 'true' : 'false';
   banner.dataset.ended = !active && shown ? 'true' : 'false';
   if (!active && shown) station.endedBanner = banner.textContent;
-  if (shown !== station.warningActive) {
+  if (shown !== station.bannerShown) {
     station.bannerChanges += 1;
     station.bannerChangedAt = performance.now();
   }
-  station.warningActive = shown;
+  station.bannerShown = shown;
+  station.warningActive = active;  // the beep is for active warnings only
 
   // Without tracking there is no obstacle information: say so, the red banner cannot.
   const lost = $('lost-banner');

@@ -101,6 +101,7 @@ Status write_keyframes(const std::filesystem::path& path, const map::MapSnapshot
 }
 
 int run(const RunArgs& a) {
+  if (a.paused && !a.serve) return fail("--paused: the run waits for the ground station's Resume or Step; use it with --serve");
   system::SystemConfig cfg;
   if (!a.config.empty()) {
     auto loaded = system::load_system_config(a.config);
@@ -159,8 +160,6 @@ int run(const RunArgs& a) {
     gcs = std::move(*started);
     (*sys)->add_observer(gcs.get());
     std::fprintf(stderr, "aeroptam: ground station at %s\n", gcs->url().c_str());
-  } else if (a.paused) {
-    return fail("--paused: the run waits for the ground station's Resume or Step; use it with --serve");
   } else if (a.speed) {
     if (!(std::isfinite(*a.speed) && *a.speed >= 0 && *a.speed <= 100)) return fail(fmt::format("--speed {}: expected 0..100 (x real time, 0 = as fast as possible)", *a.speed));
     if (*a.speed > 0) playback = std::make_unique<station::Playback>(*a.speed, live);

@@ -62,7 +62,7 @@ TEST(PtamRealData, TumFr1XyzTracksNearlyEveryFrameAccurately) {
   EXPECT_EQ(run.frames, 37);
   // PTAM's released code on the same frames: 32 of 37 frames, ATE 5.6 mm. Measured here: 37 (15
   // of them posed after the initialisation waited for parallax: 2.7 degrees at frame 15, when 30 %
-  // of the trails were gone), ATE 4.0 mm (tracker seeds 1-6: 3.95-4.07 mm) with the readout of the
+  // of the trails were gone), ATE 4.0 mm (tracker seeds 1-6: 3.93-4.11 mm) with the readout of the
   // declared rolling shutter estimated while tracking (11 ms); 5.2-5.4 mm with one pose per image.
   EXPECT_GE(run.poses.size(), 33u);
   EXPECT_GE(run.backfilled, 10);

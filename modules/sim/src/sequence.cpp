@@ -100,9 +100,11 @@ Status SequenceOptions::validate() const {
     if (!(start >= 0 && duration > 0)) return make_error("", "blackout", "expected START:DURATION with START >= 0 and DURATION > 0 s");
   if (max_frames < 0) return make_error("", "frames", "expected a frame count >= 0");
   if (!(rolling_shutter_readout >= 0 && rolling_shutter_readout < 1.0 / rate_hz))
-    return make_error("", "rolling-shutter", "expected a readout time in [0, one frame interval) s");
+    return make_error("", "rolling-shutter",
+                      fmt::format("expected a readout time in [0, {:.6g}) s (one frame interval), got {}", 1.0 / rate_hz,
+                                  rolling_shutter_readout));
   if (rolling_shutter_bands < 2 || rolling_shutter_bands > 1024)
-    return make_error("", "rolling-shutter-bands", "expected 2..1024 bands of rows");
+    return make_error("", "rolling_shutter_bands", fmt::format("expected 2..1024 bands of rows, got {}", rolling_shutter_bands));
   return render.validate();
 }
 

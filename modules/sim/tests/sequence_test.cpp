@@ -291,7 +291,7 @@ TEST(Sequence, BadOptionsAreRejected) {
   opt.rolling_shutter_bands = 1;
   r = write_sequence(*scene, *flight, *cam, opt, testing::temp_dir());
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("rolling-shutter-bands"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("rolling_shutter_bands"), std::string::npos) << r.error().message;
   EXPECT_FALSE(default_camera("fisheye-ish").ok());
   EXPECT_FALSE(default_camera("radtan", 0, 360).ok());
 }

@@ -161,8 +161,9 @@ TEST(StationState, WarningLogHoldsAnEndedWarningForItsHoldTimeOfInputTime) {
   r = log.recent(4.0);
   ASSERT_EQ(r.size(), 1u);
   EXPECT_EQ(r[0].end_reason, "tracking-lost");
-  log.clear();
-  EXPECT_TRUE(log.recent(4.0).empty());
+  // Gone 2 s after that end.
+  log.add(tracked_frame(6.1, 7, 2.0));
+  EXPECT_TRUE(log.recent(6.1).empty());
 }
 
 TEST(StationState, StateListsRecentWarningsInTheirOwnUnits) {

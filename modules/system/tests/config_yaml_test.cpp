@@ -14,6 +14,8 @@ TEST(ConfigYaml, LoadSaveLoadRoundTrip) {
   c.tracker.initialiser.two_view.min_parallax_deg = 1.7;
   c.mapper.local_ba_neighbours = 6;
   c.relocaliser.max_candidates = 5;
+  c.tracker.rolling_shutter_estimate = tracking::TrackerConfig::ReadoutEstimation::kOff;
+  c.tracker.rolling_shutter_prior_information = 3e4;
   const std::string text = dump_system_config(c);
   auto back = parse_system_config(text, "roundtrip.yaml");
   ASSERT_TRUE(back.ok()) << back.error().message;
@@ -23,6 +25,17 @@ TEST(ConfigYaml, LoadSaveLoadRoundTrip) {
   EXPECT_DOUBLE_EQ(back->tracker.initialiser.two_view.min_parallax_deg, 1.7);
   EXPECT_EQ(back->mapper.local_ba_neighbours, 6);
   EXPECT_EQ(back->relocaliser.max_candidates, 5);
+  EXPECT_EQ(back->tracker.rolling_shutter_estimate, tracking::TrackerConfig::ReadoutEstimation::kOff);
+  EXPECT_DOUBLE_EQ(back->tracker.rolling_shutter_prior_information, 3e4);
+  // The default is auto; YAML 1.1's booleans are read as off and on.
+  EXPECT_EQ(SystemConfig{}.tracker.rolling_shutter_estimate, tracking::TrackerConfig::ReadoutEstimation::kAuto);
+  for (const auto& [text_value, want] : {std::pair{"true", tracking::TrackerConfig::ReadoutEstimation::kOn},
+                                         std::pair{"false", tracking::TrackerConfig::ReadoutEstimation::kOff},
+                                         std::pair{"auto", tracking::TrackerConfig::ReadoutEstimation::kAuto}}) {
+    auto e = parse_system_config(std::string("tracker:\n  rolling_shutter_estimate: ") + text_value + "\n", "e.yaml");
+    ASSERT_TRUE(e.ok()) << e.error().message;
+    EXPECT_EQ(e->tracker.rolling_shutter_estimate, want) << text_value;
+  }
 }
 
 TEST(ConfigYaml, SubsetKeepsDefaults) {

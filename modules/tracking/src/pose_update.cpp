@@ -171,7 +171,8 @@ ReadoutObservation readout_observation(const Camera& camera, const SE3& T_c_w, c
     ++used;
   }
   if (used < 4) return out;
-  const auto ldlt = (A + 1e-9 * Mat6::Identity()).ldlt();
+  constexpr double kDamping = 1e-9;  // keeps A invertible when a direction has no information
+  const auto ldlt = (A + kDamping * Mat6::Identity()).ldlt();
   const double information = C - B.dot(ldlt.solve(B));
   const double gradient = b_r - B.dot(ldlt.solve(b_p));
   if (!(information > 0) || !std::isfinite(gradient)) return out;
@@ -182,7 +183,12 @@ ReadoutObservation readout_observation(const Camera& camera, const SE3& T_c_w, c
 
 void ReadoutEstimator::add(const ReadoutObservation& o, double interval_s) {
   if (!(o.information > 0) || !std::isfinite(o.estimate) || !(interval_s > 0)) return;
-  max_s_ = max_s_ > 0 ? std::min(max_s_, interval_s) : interval_s;
+  // The frame period: the median interval of the last frames (one short interval, a timestamp's
+  // jitter, does not cap the readout for good).
+  intervals_.push_back(interval_s);
+  if (intervals_.size() > kIntervals) intervals_.erase(intervals_.begin());
+  std::vector<double> sorted = intervals_;
+  max_s_ = upper_median(sorted);
   if (std::abs(o.estimate - readout_) > max_s_) return;
   sum_ += o.information * o.estimate;
   information_ += o.information;

@@ -25,8 +25,8 @@ const char* to_string(TrackingStatus s) {
 
 Result<TrackerConfig::ReadoutEstimation> parse_readout_estimation(const std::string& text) {
   using E = TrackerConfig::ReadoutEstimation;
-  if (text == "off") return E::kOff;
-  if (text == "on") return E::kOn;
+  if (text == "off" || text == "false") return E::kOff;
+  if (text == "on" || text == "true") return E::kOn;
   if (text == "auto") return E::kAuto;
   return make_error("", "", "expected off, on or auto, got '" + text + "'");
 }
@@ -198,7 +198,7 @@ Tracker::RowTimes Tracker::row_times(double t, double t_previous, double readout
   RowTimes r;
   if (t > t_previous) {
     r.per_px_per_readout = 1.0 / ((t - t_previous) * camera_.height());
-    r.per_px = readout * r.per_px_per_readout;
+    if (readout > 0) r.per_px = readout / ((t - t_previous) * camera_.height());  // as before the estimate existed
     r.mid_row = 0.5 * (camera_.height() - 1);
   }
   return r;

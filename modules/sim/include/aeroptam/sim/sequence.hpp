@@ -47,12 +47,13 @@ struct SequenceOptions {
   double exposure_time_normal = 0.008;  // shutter time in normal light (s), spread of the blur [8 ms]
   double exposure_time_dim = 0.030;     // in dim light: longer, so more blur [30 ms]
   double exposure_jitter = 0.0;      // std of the log exposure (smooth AR(1) per frame) [0 = off]
-  /// Rolling shutter: the rows are exposed one after the other over this time, first row to last
-  /// (s, below one frame interval); row v at t + readout (v - (h - 1) / 2) / h, so the middle row
-  /// is at the frame's time and pose [0 = global shutter]. Rendered in bands of rows, each from
-  /// its middle row's pose (rolling_shutter_bands full renders per frame).
+  /// Rolling shutter: the rows are exposed one after the other, row v at t + readout (v - (h - 1)
+  /// / 2) / h (s, below one frame interval; the tracker's rolling_shutter_readout_s model, the
+  /// first row to the last taking readout (h - 1) / h), so the middle row is at the frame's time
+  /// and pose [0 = global shutter]. Rendered in bands of rows, each from its middle row's pose
+  /// (rolling_shutter_bands full renders per frame; odd, so that the middle band is at t).
   double rolling_shutter_readout = 0.0;
-  int rolling_shutter_bands = 16;    // [16]
+  int rolling_shutter_bands = 15;    // [15]
   std::vector<std::pair<double, double>> blackouts;  // (start, duration) in s: frames are black
   int max_frames = 0;                // stop after this many frames; 0 = the whole flight [0]
   RenderOptions render;

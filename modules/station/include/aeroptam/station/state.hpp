@@ -44,8 +44,6 @@ class WarningLog {
   void add(const perception::PerceptionFrame& frame);
   /// Active episodes and those that ended at most hold_s before t, by start time.
   std::vector<WarningEpisode> recent(double t) const;
-  /// Drops every episode (a map reset starts a new world frame).
-  void clear() { episodes_.clear(); }
 
  private:
   double hold_s_;

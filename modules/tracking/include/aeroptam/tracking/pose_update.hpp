@@ -12,6 +12,15 @@
 // A measurement with a depth axis (below) is whitened by its covariance instead of divided by
 // sigma_i: its residual and Jacobian rows are multiplied by the covariance's inverse square root,
 // so an uncertain point's error along its depth line counts for less.
+//
+// Rolling shutter (readout_observation): with measurement i's row time tau_i = r k_i (k_i its
+// row's offset from the middle row over the interval and the image height, r the readout), the
+// point is seen at p_c = p + tau_i (upsilon + omega x p), p = T_c_w p_w, d = (upsilon, omega) =
+// log(T_c_w T_c_w_previous^-1). Around the final pose the 7-parameter normal equations are
+//   [A  B] [delta]   [b_p]     A = sum w J_p^T J_p, B = sum w J_p^T J_r, C = sum w J_r^T J_r,
+//   [B' C] [  dr ] = [b_r],    b_p = sum w J_p^T e, b_r = sum w J_r^T e,
+// J_p update_pose's pose Jacobian, J_r = (1/sigma_i) k_i dproject/dp_c (upsilon + omega x p); the
+// pose eliminated, dr = (b_r - B^T A^-1 b_p) / (C - B^T A^-1 B), with information C - B^T A^-1 B.
 #include <vector>
 
 #include "aeroptam/core/camera.hpp"
@@ -88,9 +97,12 @@ ReadoutObservation readout_observation(const Camera& camera, const SE3& T_c_w, c
                                        const std::vector<double>& row_per_readout, double readout);
 
 /// The camera's readout time from the frames' ReadoutObservations: their information-weighted
-/// mean with a prior, clamped to [0, the shortest frame interval seen] (a video camera reads a
-/// frame out within its frame period). An observation more than one interval from the current
-/// estimate is ignored (a frame whose pose is wrong says nothing about the camera).
+/// mean with a prior, r = (I_0 r_0 + sum I_f r_f) / (I_0 + sum I_f), clamped to [0, the frame
+/// period] (a video camera reads a frame out within its frame period; the period is the median of
+/// the last 64 intervals). An observation more than one period from the current estimate is
+/// ignored (a frame whose pose is wrong says nothing about the camera). The observations'
+/// information is not scaled by each frame's robust residual scale: a noisy frame weighs as much
+/// as a clean one with the same geometry.
 class ReadoutEstimator {
  public:
   ReadoutEstimator(double prior_s, double prior_information)
@@ -105,7 +117,9 @@ class ReadoutEstimator {
   double sum_;
   double information_;
   double readout_;
-  double max_s_ = 0.0;  // 0 until the first interval
+  static constexpr size_t kIntervals = 64;
+  std::vector<double> intervals_;  // the last kIntervals frame intervals
+  double max_s_ = 0.0;             // their median
   int observations_ = 0;
 };
 

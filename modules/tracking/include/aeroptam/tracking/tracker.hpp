@@ -4,7 +4,8 @@
 // Responsible for: building the frame's features (pyramid, FAST corners through the threshold
 // policy, small blurry image), automatic initialisation (tracked corners, two-view geometry:
 // proposed to the mapper), the motion model, the coarse-to-fine patch search and robust pose
-// update, the tracking quality, keyframe proposals and tracking from relocalisation candidates.
+// update, the tracking quality, keyframe proposals, tracking from relocalisation candidates and
+// the rolling shutter's readout estimate (rolling_shutter_estimate).
 // Not responsible for: changing the map (it only proposes, through map::MapperInbox), finding
 // relocalisation candidates (the Relocaliser), or outputs.
 #include <array>
@@ -197,14 +198,15 @@ struct TrackerConfig {
   Status validate() const;
 };
 
-/// Per-frame outcome, for outputs and tests.
-/// "off", "on", "auto" (TrackerConfig::rolling_shutter_estimate).
+/// "off", "on", "auto" (TrackerConfig::rolling_shutter_estimate); "false" and "true" are read as
+/// off and on (YAML 1.1 tools read an unquoted on/off as a boolean).
 Result<TrackerConfig::ReadoutEstimation> parse_readout_estimation(const std::string& text);
 const char* to_string(TrackerConfig::ReadoutEstimation e);
 /// Resolves rolling_shutter_estimate's kAuto from the calibration: on when it declares a rolling
 /// shutter, else off (kOn and kOff stay).
 void resolve_readout_estimation(TrackerConfig& config, bool rolling_shutter_declared);
 
+/// Per-frame outcome, for outputs and tests.
 struct FrameResult {
   std::int64_t index = 0;
   double t = 0;
