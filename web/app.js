@@ -301,6 +301,7 @@ function updateLevels(s) {
 // ended, so a warning shorter than this page's update interval is still seen.
 const END_REASONS = {
   clear: 'cleared', lost: 'obstacle left the map', 'tracking-lost': 'tracking lost', 'new-map': 'new map',
+  finish: 'input ended',
 };
 
 function endedWarnings(s) {

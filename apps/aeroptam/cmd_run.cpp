@@ -348,7 +348,8 @@ int run(const RunArgs& a) {
   }
   if (tty) std::fprintf(stderr, "\n");
   if (interrupted) std::fprintf(stderr, "aeroptam: interrupted after %ld frames; writing the outputs\n", frames);
-  for (const auto& ev : (*sys)->finish()) write_warning(ev);
+  const std::vector<perception::WarningEvent> final_events = (*sys)->finish();
+  for (const auto& ev : final_events) write_warning(ev);
   const auto snap = (*sys)->map_snapshot();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (auto st = write_map(out / "map.ply", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
@@ -448,7 +449,7 @@ int run(const RunArgs& a) {
   }
   if (gcs) {
     // The operator inspects the final map until Ctrl-C (or SIGTERM).
-    gcs->set_finished();
+    gcs->set_finished(final_events);
     if (!g_interrupted) std::fprintf(stderr, "aeroptam: input ended; serving the final state at %s until interrupted (Ctrl-C)\n", gcs->url().c_str());
     while (!g_interrupted) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     gcs->stop();

@@ -387,11 +387,30 @@ void Station::on_frame(const tracking::FrameResult& result, const map::FrameFeat
   slot_cv_.notify_all();
 }
 
-void Station::set_finished() {
+void Station::set_finished(const std::vector<perception::WarningEvent>& final_events) {
+  if (!final_events.empty()) {
+    perception::PerceptionFrame end;
+    end.tracked = false;
+    end.t = final_events.front().t;
+    end.events = final_events;
+    warning_log_.add(end);
+  }
   {
     std::lock_guard lock(slot_mutex_);
     slot_.finished = true;
     slot_.republish = true;
+    if (!final_events.empty()) {
+      // The last frame's warnings are over: not active on the final state, ended in its recent ones.
+      FrameCapture& c = slot_.capture;
+      c.recent_warnings = warning_log_.recent(c.result.t);
+      if (c.perception && !c.perception->active_warnings.empty()) {
+        auto pf = std::make_shared<perception::PerceptionFrame>(*c.perception);
+        pf->active_warnings.clear();
+        for (auto& o : pf->obstacles) o.warning = false;
+        c.perception = std::move(pf);
+      }
+      slot_.recaptured = true;
+    }
   }
   slot_cv_.notify_all();
 }
@@ -426,6 +445,8 @@ void Station::publisher_loop(std::stop_token stop) {
       republish = slot_.republish;
       finished = slot_.finished;
       slot_.fresh = slot_.republish = false;
+      if (slot_.recaptured && !fresh) last = slot_.capture;  // no new frame: rates and latency stay
+      slot_.recaptured = false;
       if (fresh) {
         last = slot_.capture;
         image = slot_.image;  // shared, read-only

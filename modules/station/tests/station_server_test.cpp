@@ -169,6 +169,49 @@ TEST_F(StationServer, ControlChangesPlaybackAndRefusesMalformedBodies) {
   EXPECT_EQ(cli2.Post("/api/control", R"({"action":"pause"})", "application/json")->status, 409);
 }
 
+TEST_F(StationServer, TheEndOfTheInputEndsTheWarningsStillActiveOnTheFinalState) {
+  Playback pb(0.0, false);
+  auto s = start(pb);
+  ASSERT_TRUE(s);
+  // A tracked frame with an active warning for obstacle 4, started at this frame.
+  perception::PerceptionFrame pf;
+  pf.t = 2.0;
+  perception::Obstacle o;
+  o.id = 4;
+  o.distance_centre = 0.9;
+  o.warning = true;
+  pf.obstacles.push_back(o);
+  pf.active_warnings = {4};
+  perception::WarningEvent start_ev;
+  start_ev.obstacle_id = 4;
+  start_ev.t = start_ev.t_start = 2.0;
+  start_ev.distance = start_ev.min_distance = 0.9;
+  start_ev.reason = "threshold";
+  pf.events.push_back(start_ev);
+  s->on_perception(pf);
+  feed(*s, 60);  // t = 2 s
+  perception::WarningEvent end_ev = start_ev;
+  end_ev.kind = perception::WarningEvent::Kind::kEnd;
+  end_ev.reason = "finish";
+  s->set_finished({end_ev});
+  httplib::Client cli("127.0.0.1", s->port());
+  nlohmann::json state;
+  for (int i = 0; i < 200; ++i) {
+    auto st = cli.Get("/api/state");
+    if (st) state = nlohmann::json::parse(st->body);
+    if (state.value("finished", false)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(state["finished"], true) << state.dump();
+  EXPECT_TRUE(state["warnings"].empty()) << state.dump();
+  ASSERT_EQ(state["obstacles"].size(), 1u);
+  EXPECT_EQ(state["obstacles"][0]["warning"], false);
+  ASSERT_EQ(state["recent_warnings"].size(), 1u) << state.dump();
+  EXPECT_EQ(state["recent_warnings"][0]["obstacle_id"], 4);
+  EXPECT_EQ(state["recent_warnings"][0]["active"], false);
+  EXPECT_EQ(state["recent_warnings"][0]["reason"], "finish");
+}
+
 TEST_F(StationServer, StreamsTheNewestStateAtABoundedRateToSeveralClients) {
   Playback pb(0.0, false);
   auto s = start(pb, 10.0);

@@ -72,8 +72,10 @@ class Station final : public system::SystemObserver {
   // system::SystemObserver (tracker thread).
   void on_perception(const perception::PerceptionFrame& frame) override;
   void on_frame(const tracking::FrameResult& result, const map::FrameFeatures& features) override;
-  /// The input ended: publishes the final state and map; serving goes on until stop().
-  void set_finished();
+  /// The input ended: publishes the final state and map; serving goes on until stop(). The
+  /// warnings still active then end with it (`final_events`, System::finish's "finish" ends; the
+  /// run loop's thread, as on_frame).
+  void set_finished(const std::vector<perception::WarningEvent>& final_events = {});
   /// Stops serving (idempotent; also done by the destructor).
   void stop();
 
@@ -113,6 +115,7 @@ class Station final : public system::SystemObserver {
     double fps = 0.0;
     bool finished = false;
     bool republish = false;  // playback state changed: publish the last capture again
+    bool recaptured = false;  // the capture changed without a new frame (the end's warnings)
     std::vector<std::pair<double, Vec3>> trajectory;  // every tracked frame's camera centre
   };
   std::mutex slot_mutex_;
