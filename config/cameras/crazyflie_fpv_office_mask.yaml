@@ -1,5 +1,5 @@
 # Detection mask for the Crazyflie FPV camera as mounted in ../shared/data/crazyflie_fpv_office_147
-# (its SOURCE.md: "Propeller + motor in the lower-left corner of every frame (mask it)"):
+# (that clip's notes ask for the propeller and motor it always sees, bottom left, to be masked):
 #   aeroptam run ../shared/data/crazyflie_fpv_office_147 --out D --config config/cameras/crazyflie_fpv_office_mask.yaml
 # Rectangles [x0, y0, x1, y1] in level-0 pixels (x0 <= x < x1): the motor and its guard, and the
 # blade reaching right from it. No FAST corner there becomes a match or a map point on any level,
