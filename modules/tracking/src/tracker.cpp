@@ -204,6 +204,14 @@ Tracker::RowTimes Tracker::row_times(double t, double t_previous, double readout
   return r;
 }
 
+ReadoutObservation Tracker::observe_readout(const RowTimes& rows, const SE3& T_c_w, const SE3& T_c_w_previous,
+                                            const std::vector<PoseMeasurement>& ms, const std::vector<double>& weights,
+                                            double readout) const {
+  std::vector<double> per_readout(ms.size());
+  for (size_t i = 0; i < ms.size(); ++i) per_readout[i] = (ms[i].uv.y() - rows.mid_row) * rows.per_px_per_readout;
+  return readout_observation(camera_, T_c_w, T_c_w_previous, ms, weights, per_readout, readout);
+}
+
 bool Tracker::low_contrast(const map::FrameFeatures& f) const {
   // The corner policy's threshold tells the contrast (energy_gate_min_fast_threshold).
   return f.corners.thresholds[0] < config_.energy_gate_min_fast_threshold;
@@ -365,9 +373,9 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       if (!depths.empty()) b.median_depth = upper_median(depths);
       b.quality = assess(b, false);
       if (estimating_readout() && rows.per_px_per_readout > 0) {
-        std::vector<double> per_readout(ms.size());
-        for (size_t i = 0; i < ms.size(); ++i) per_readout[i] = (ms[i].uv.y() - rows.mid_row) * rows.per_px_per_readout;
-        b.readout = readout_observation(camera_, b.T_c_w, T_c_w_, ms, upd.weights, per_readout, readout_.readout());
+        b.pose_ms = std::move(ms);
+        b.pose_weights = upd.weights;
+        b.rows = rows;
       }
       return b;
     };
@@ -639,7 +647,8 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     return r;
   }
   bad_frames_ = 0;
-  if (estimating_readout() && a.quality == TrackingStatus::kGood && pose_t_) readout_.add(a.readout, frame->t - *pose_t_);
+  if (estimating_readout() && a.quality == TrackingStatus::kGood && pose_t_ && a.rows.per_px_per_readout > 0)
+    readout_.add(observe_readout(a.rows, a.T_c_w, T_c_w_, a.pose_ms, a.pose_weights, readout_.readout()), frame->t - *pose_t_);
   r.readout_s = readout_.readout();
   previous_coarse_ratio_ = coarse_ratio(a);
   const Vec6 delta = (a.T_c_w * T_c_w_.inverse()).log();
@@ -704,11 +713,8 @@ std::vector<std::pair<double, SE3>> Tracker::backfill(
     if (static_cast<int>(ms.size()) < config_.min_inliers) continue;
     const PoseUpdateResult pr = update_pose(camera_, T, ms, config_.pose, rows.rolling() ? &T : nullptr);
     if (pr.inliers < config_.min_inliers) continue;
-    if (observations && rows.per_px_per_readout > 0) {
-      std::vector<double> per_readout(ms.size());
-      for (size_t i = 0; i < ms.size(); ++i) per_readout[i] = (ms[i].uv.y() - rows.mid_row) * rows.per_px_per_readout;
-      observations->emplace_back(readout_observation(camera_, pr.T_c_w, T, ms, pr.weights, per_readout, readout), f.t - t_T);
-    }
+    if (observations && rows.per_px_per_readout > 0)
+      observations->emplace_back(observe_readout(rows, pr.T_c_w, T, ms, pr.weights, readout), f.t - t_T);
     T = pr.T_c_w;
     t_T = f.t;
     out.emplace_back(f.t, T);

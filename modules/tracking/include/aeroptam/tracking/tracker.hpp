@@ -273,22 +273,6 @@ class Tracker {
   const fast::CornerDetector& detector() const { return detector_; }
 
  private:
-  struct Attempt {
-    SE3 T_c_w;
-    std::array<int, map::kLevels> attempted{};
-    std::array<int, map::kLevels> found{};
-    std::vector<map::Measurement> measurements;  // inliers of the final pose update
-    int inliers = 0;
-    bool coarse = false;
-    TrackingStatus quality = TrackingStatus::kLost;
-    double median_depth = 1.0;
-    ReadoutObservation readout;  // the rolling shutter's readout as this pose update sees it
-  };
-  Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
-                     bool after_recovery);
-  TrackingStatus assess(const Attempt& a, bool strict) const;
-  /// Found / attempted on the two coarsest levels; 1 when they attempted min_coarse_attempted or fewer.
-  double coarse_ratio(const Attempt& a) const;
   /// Rolling shutter: a pixel's row time (PoseMeasurement::row_time) for a frame at t whose pose
   /// update runs against the pose of t_previous; zero everywhere for a global shutter.
   struct RowTimes {
@@ -299,6 +283,31 @@ class Tracker {
     double of(const Vec2& uv) const { return (uv.y() - mid_row) * per_px; }
   };
   RowTimes row_times(double t, double t_previous, double readout) const;
+  /// The readout's observation from a pose update's measurements and final weights at T_c_w,
+  /// its motion from T_c_w_previous (readout_observation with these rows' times).
+  ReadoutObservation observe_readout(const RowTimes& rows, const SE3& T_c_w, const SE3& T_c_w_previous,
+                                     const std::vector<PoseMeasurement>& ms, const std::vector<double>& weights,
+                                     double readout) const;
+  struct Attempt {
+    SE3 T_c_w;
+    std::array<int, map::kLevels> attempted{};
+    std::array<int, map::kLevels> found{};
+    std::vector<map::Measurement> measurements;  // inliers of the final pose update
+    int inliers = 0;
+    bool coarse = false;
+    TrackingStatus quality = TrackingStatus::kLost;
+    double median_depth = 1.0;
+    // The final pose update's measurements, weights and row times, kept while estimating the
+    // readout: observed once, for the attempt the frame keeps.
+    std::vector<PoseMeasurement> pose_ms;
+    std::vector<double> pose_weights;
+    RowTimes rows;
+  };
+  Attempt track_from(const map::MapSnapshot& snap, const map::FrameFeatures& f, const SE3& T_pred,
+                     bool after_recovery);
+  TrackingStatus assess(const Attempt& a, bool strict) const;
+  /// Found / attempted on the two coarsest levels; 1 when they attempted min_coarse_attempted or fewer.
+  double coarse_ratio(const Attempt& a) const;
   /// The energy gate's ratio for this frame's matches (energy_gate_min_fast_threshold chooses
   /// between find.max_zmssd_per_energy and dim_max_zmssd_per_energy; 0 = no gate).
   double energy_gate(const map::FrameFeatures& f) const;
