@@ -9,6 +9,12 @@
 //                                        (../shared/data; the longest real sequence we have)
 //   BM_TrackSequence/sim_survey_640x480: simulated meeting-room survey, 240 frames, 640x480
 //   BM_TrackSequence/sim_survey_640x360: the same at the AR.Drone's 640x360
+//   BM_RealTime/sim_room_600_640x480: PTAM's speed setting (its 13.5 ms: a 600-frame synthetic
+//     room): the survey's first 600 frames at 640x480 fed at their 30 Hz in real time, the mapper
+//     on its own thread and never waited for, as in a live flight. Counters as above plus the
+//     mapper's keeping up: keyframe_latency_median_ms / _max_ms (proposal to in the map),
+//     mapper_busy (fraction of the wall time it worked), keyframes_deferred (frames whose due
+//     keyframe the full queue refused), max_queue.
 // Counters: median_ms, p95_ms, max_ms of the per-frame times (manual time = their sum per pass),
 // tracked = fraction of frames with a pose; tracked_median_ms / tracked_p95_ms over the frames
 // with a pose only, init_median_ms over the frames before the map exists (initialising: the
@@ -25,6 +31,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <thread>
 
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/sim/sequence.hpp"
@@ -60,14 +67,17 @@ Loaded load(const fs::path& dir) {
   return out;
 }
 
-fs::path render_survey(int w, int h) {
-  const fs::path dir = fs::temp_directory_path() / ("aeroptam_bench_survey_" + std::to_string(w) + "x" + std::to_string(h));
+fs::path render_survey(int w, int h, int frames = 240) {
+  char name[96];
+  if (frames == 240) std::snprintf(name, sizeof name, "aeroptam_bench_survey_%dx%d", w, h);
+  else std::snprintf(name, sizeof name, "aeroptam_bench_survey_%dx%d_%d", w, h, frames);
+  const fs::path dir = fs::temp_directory_path() / name;
   if (fs::exists(dir / "frames.txt")) return dir;
   auto scene = sim::load_builtin_scene("meeting-room");
   auto flight = sim::make_flight("survey", *scene, 1);
   auto cam = sim::default_camera("radtan", w, h);
   sim::SequenceOptions opt;
-  opt.max_frames = 240;
+  opt.max_frames = frames;
   const fs::path tmp = dir.string() + ".tmp";
   fs::remove_all(tmp);
   if (!sim::write_sequence(*scene, *flight, *cam, opt, tmp)) return {};
@@ -134,6 +144,68 @@ void run(benchmark::State& state, const Loaded& seq) {
   state.SetItemsProcessed(frames);
 }
 
+// In real time: each frame is handed over at its timestamp (from the first frame's wall time), the
+// mapper is never waited for; a frame that is late is processed at once (the counters say whether
+// the tracker kept up too: late_frames).
+void run_real_time(benchmark::State& state, const Loaded& seq) {
+  const system::SystemConfig& base = bench_config();
+  if (!seq.error.empty() || seq.frames.empty()) {
+    state.SkipWithError(seq.error.empty() ? "no frames" : seq.error.c_str());
+    return;
+  }
+  std::vector<double> ms, ms_tracked, latency;
+  int tracked = 0, frames = 0, deferred = 0, late = 0, max_queue = 0;
+  double busy = 0, wall = 0;
+  for (auto _ : state) {
+    system::SystemConfig cfg = base;
+    cfg.deterministic = false;
+    cfg.pace_to_mapper = false;
+    tracking::resolve_readout_estimation(cfg.tracker, seq.rolling_shutter);
+    auto sys = system::System::create(seq.camera, cfg);
+    double total = 0;
+    const auto start = std::chrono::steady_clock::now();
+    const double t_first = seq.frames.front().first;
+    for (const auto& [t, img] : seq.frames) {
+      const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   std::chrono::duration<double>(t - t_first));
+      if (std::chrono::steady_clock::now() > due) ++late;
+      std::this_thread::sleep_until(due);
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = (*sys)->process(img, t);
+      const double d = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      total += d;
+      ms.push_back(d);
+      if (r.T_c_w) ms_tracked.push_back(d);
+      tracked += r.T_c_w ? 1 : 0;
+      deferred += r.keyframe_deferred ? 1 : 0;
+      ++frames;
+    }
+    wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const auto stats = (*sys)->mapper_stats();  // before finish(): its final global BA is not live work
+    latency.insert(latency.end(), stats.keyframe_latency_s.begin(), stats.keyframe_latency_s.end());
+    busy += stats.busy_s;
+    max_queue = std::max(max_queue, stats.max_queue);
+    (*sys)->finish();
+    state.SetIterationTime(total / 1000.0);
+  }
+  auto q = [](std::vector<double>& v, double p) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(p * static_cast<double>(v.size() - 1))];
+  };
+  state.counters["median_ms"] = q(ms, 0.5);
+  state.counters["p95_ms"] = q(ms, 0.95);
+  state.counters["tracked_median_ms"] = q(ms_tracked, 0.5);
+  state.counters["tracked"] = static_cast<double>(tracked) / std::max(frames, 1);
+  state.counters["keyframe_latency_median_ms"] = 1e3 * q(latency, 0.5);
+  state.counters["keyframe_latency_max_ms"] = 1e3 * q(latency, 1.0);
+  state.counters["mapper_busy"] = wall > 0 ? busy / wall : 0.0;
+  state.counters["keyframes_deferred"] = deferred;
+  state.counters["max_queue"] = max_queue;
+  state.counters["late_frames"] = late;
+  state.SetItemsProcessed(frames);
+}
+
 const Loaded& real(const char* name) {
   static std::map<std::string, Loaded> cache;
   auto it = cache.find(name);
@@ -160,11 +232,16 @@ void BM_TrackTum(benchmark::State& state) { run(state, real("tum_fr1_xyz_37")); 
 void BM_TrackVisp(benchmark::State& state) { run(state, real("visp_cube_orbit_852")); }
 void BM_TrackSim480(benchmark::State& state) { run(state, sim480()); }
 void BM_TrackSim360(benchmark::State& state) { run(state, sim360()); }
+void BM_RealTimeRoom(benchmark::State& state) {
+  static const Loaded seq = load(render_survey(640, 480, 600));
+  run_real_time(state, seq);
+}
 
 BENCHMARK(BM_TrackTum)->Name("BM_TrackSequence/tum_fr1_xyz_37")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_TrackVisp)->Name("BM_TrackSequence/visp_cube_orbit_852")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_TrackSim480)->Name("BM_TrackSequence/sim_survey_640x480")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_TrackSim360)->Name("BM_TrackSequence/sim_survey_640x360")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_RealTimeRoom)->Name("BM_RealTime/sim_room_600_640x480")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

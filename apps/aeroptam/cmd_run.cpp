@@ -184,7 +184,7 @@ int run(const RunArgs& a) {
   auto traj = io::TumTrajectoryWriter::open(out / "trajectory.txt");
   if (!traj) return fail(traj.error().message);
   std::vector<std::string> cols = {"frame", "t", "status", "tracking_ms", "inliers", "keyframes", "map_points",
-                                   "coarse", "keyframe_proposed", "relocalised", "map"};
+                                   "coarse", "keyframe_proposed", "keyframe_deferred", "relocalised", "map"};
   for (int l = 0; l < map::kLevels; ++l) {
     cols.push_back(fmt::format("attempted_{}", l));
     cols.push_back(fmt::format("found_{}", l));
@@ -229,7 +229,7 @@ int run(const RunArgs& a) {
   const bool tty = !a.quiet && isatty(STDERR_FILENO) != 0;
   const auto wall0 = std::chrono::steady_clock::now();
   std::vector<double> tracking_ms;
-  long frames = 0, tracked = 0;
+  long frames = 0, tracked = 0, keyframes_deferred = 0;
   long backfilled = 0;  // frames of the initialisation posed once the map existed
   double readout_s = cfg.tracker.rolling_shutter_readout_s;  // the rolling shutter's, after the last frame
   long init_frame = -1;
@@ -303,6 +303,7 @@ int run(const RunArgs& a) {
     }
     ++frames;
     tracking_ms.push_back(ms);
+    keyframes_deferred += r.keyframe_deferred ? 1 : 0;
     if (pose_written && r.T_c_w) {
       ++tracked;
       if (init_frame < 0) init_frame = static_cast<long>(frame.index);
@@ -326,7 +327,8 @@ int run(const RunArgs& a) {
     std::vector<io::CsvValue> row = {static_cast<int64_t>(frame.index), frame.t_s, std::string(tracking::to_string(r.status)), ms,
                                      static_cast<int64_t>(r.inliers), static_cast<int64_t>(snap->keyframes.size()),
                                      static_cast<int64_t>(snap->points.size()), static_cast<int64_t>(r.coarse_stage),
-                                     static_cast<int64_t>(r.keyframe_proposed), static_cast<int64_t>(r.relocalised),
+                                     static_cast<int64_t>(r.keyframe_proposed), static_cast<int64_t>(r.keyframe_deferred),
+                                     static_cast<int64_t>(r.relocalised),
                                      static_cast<int64_t>(r.map_id)};
     for (size_t l = 0; l < map::kLevels; ++l) {
       row.emplace_back(static_cast<int64_t>(r.attempted[l]));
@@ -385,7 +387,15 @@ int run(const RunArgs& a) {
       {"mapper", {{"local_ba_runs", stats.local_ba_runs}, {"global_ba_runs", stats.global_ba_runs},
                   {"ba_aborted", stats.ba_aborted}, {"points_removed", stats.points_removed},
                   {"epipolar_tried", stats.epipolar_tried}, {"epipolar_added", stats.epipolar_added},
-                  {"refound", stats.refound}}},
+                  {"refound", stats.refound},
+                  {"keyframes_taken_in", stats.keyframe_latency_s.size()},
+                  {"keyframes_deferred", keyframes_deferred},
+                  {"keyframes_refused", stats.keyframes_refused},
+                  {"max_queue", stats.max_queue},
+                  {"keyframe_latency_ms", {{"median", 1e3 * eval::percentile(stats.keyframe_latency_s, 0.5)},
+                                           {"max", 1e3 * eval::percentile(stats.keyframe_latency_s, 1.0)}}},
+                  {"busy_s", stats.busy_s},
+                  {"busy_fraction", wall > 0 ? stats.busy_s / wall : 0.0}}},
       {"last_message", last_message},
       {"interrupted", interrupted},
       {"error", error.empty() ? not_initialised : error},
@@ -429,12 +439,22 @@ int run(const RunArgs& a) {
   rep.distance_unit = "map units";
   if (auto st = report::write_report(out / "report.html", rep); !st && error.empty()) error = st.error().message;
   if (!a.quiet) {
+    // Threaded mapping: did the mapper keep up with the input (deterministic mode maps inline)?
+    const std::string mapper_line =
+        cfg.deterministic
+            ? std::string()
+            : fmt::format("mapper: {} keyframes taken in, {:.0f} ms after their proposal (median; max {:.0f}), busy "
+                          "{:.0f} % of the wall time, {} frames' keyframes deferred (its queue full)\n",
+                          stats.keyframe_latency_s.size(), 1e3 * eval::percentile(stats.keyframe_latency_s, 0.5),
+                          1e3 * eval::percentile(stats.keyframe_latency_s, 1.0),
+                          wall > 0 ? 100.0 * stats.busy_s / wall : 0.0, keyframes_deferred);
     std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {} (+{} posed before it)  keyframes {}  points {}  relocalisations {}\n",
                              frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame, backfilled,
                              snap->keyframes.size(), snap->points.size(), (*sys)->relocalisations())
               << fmt::format("obstacle warnings: {} (warnings.jsonl)\n", warnings_started)
               << fmt::format("tracking ms: median {:.2f}  p95 {:.2f}   wall {:.1f} s\n", eval::percentile(tracking_ms, 0.5),
                              eval::percentile(tracking_ms, 0.95), wall)
+              << mapper_line
               << "outputs in " << out.string() << "\n"
               << "report: " << (out / "report.html").string() << "\n";
     if (estimating_readout) {

@@ -65,6 +65,11 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
   EXPECT_EQ(j["relocalisations"], 0);
   for (const char* k : {"median", "p95", "max"}) EXPECT_GT(j["tracking_ms"][k].get<double>(), 0.0) << k;
   EXPECT_GT(j["wall_s"].get<double>(), 0.0);
+  // Mapping inline: nothing queued, nothing waited for.
+  EXPECT_EQ(j["mapper"]["keyframes_taken_in"], 0);
+  EXPECT_EQ(j["mapper"]["max_queue"], 0);
+  EXPECT_EQ(j["mapper"]["keyframes_deferred"], 0);
+  EXPECT_EQ(r.out.find("mapper:"), std::string::npos) << r.out;
 
   // Every line of trajectory.txt is a frame of the input, at its timestamp, in order.
   std::set<long long> input_us;
@@ -102,6 +107,22 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
   ASSERT_EQ(loaded.code, 0) << loaded.err;
   EXPECT_EQ(slurp(dir / "a" / "trajectory.txt"), slurp(dir / "c" / "trajectory.txt"));
   EXPECT_EQ(slurp(dir / "a" / "config.yaml"), slurp(dir / "c" / "config.yaml"));
+
+  // Mapping on its thread (paced: each frame waits for the queued keyframes): run.json and the
+  // summary say how the mapper kept up; every keyframe after the initial two went through the
+  // queue, alone in it.
+  const CliRun paced = run("run " + q(flight) + " --out " + q(dir / "p") + " --pace", dir);
+  ASSERT_EQ(paced.code, 0) << paced.err;
+  const nlohmann::json p = read_json(dir / "p" / "run.json");
+  const auto& m = p["mapper"];
+  EXPECT_EQ(m["keyframes_taken_in"].get<int>(), p["keyframes"].get<int>() - 2) << m;
+  EXPECT_EQ(m["max_queue"], 1) << m;
+  EXPECT_EQ(m["keyframes_refused"], 0) << m;
+  EXPECT_EQ(m["keyframes_deferred"], 0) << m;
+  EXPECT_GT(m["busy_s"].get<double>(), 0.0) << m;
+  EXPECT_GE(m["keyframe_latency_ms"]["max"].get<double>(), m["keyframe_latency_ms"]["median"].get<double>()) << m;
+  const std::string line = "mapper: " + std::to_string(m["keyframes_taken_in"].get<int>()) + " keyframes taken in";
+  EXPECT_NE(paced.out.find(line), std::string::npos) << paced.out;
 }
 
 TEST(RunCli, ADeclaredRollingShutterGetsItsReadoutEstimatedOrANoteWhenThatIsOff) {

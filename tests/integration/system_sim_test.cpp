@@ -29,6 +29,7 @@ struct RunResult {
   int relocalisations = 0;
   int maps = 0;
   std::shared_ptr<const map::MapSnapshot> map;  // the final map
+  mapping::MapperStats mapper;                   // after finish()
 };
 
 // Renders `flight` of `scene` (default the meeting room) once into a cache folder.
@@ -96,6 +97,7 @@ RunResult run_system(const std::filesystem::path& seq, const system::SystemConfi
   out.relocalisations = (*sys)->relocalisations();
   out.maps = (*sys)->maps();
   out.map = (*sys)->map_snapshot();
+  out.mapper = (*sys)->mapper_stats();
   return out;
 }
 
@@ -375,6 +377,16 @@ TEST(SystemSim, ThreadedMappingTracksTheSameFlight) {
     }
   }
   EXPECT_EQ(with_backfill, 1);
+  // How the mapper kept up: paced, no keyframe waits behind another, none is refused or deferred,
+  // and every keyframe after the initial two was taken in with its latency measured.
+  EXPECT_EQ(r.mapper.max_queue, 1);
+  EXPECT_EQ(r.mapper.keyframes_refused, 0);
+  for (const auto& f : r.results) EXPECT_FALSE(f.keyframe_deferred) << f.index;
+  ASSERT_EQ(r.maps, 1);
+  ASSERT_GE(r.map->keyframes.size(), 4u);
+  EXPECT_EQ(r.mapper.keyframe_latency_s.size(), r.map->keyframes.size() - 2);
+  for (double l : r.mapper.keyframe_latency_s) EXPECT_TRUE(l > 0 && l < 60) << l;
+  EXPECT_GT(r.mapper.busy_s, 0.0);
 }
 
 TEST(SystemSim, ThreadedFreeRunningKeepsAConsistentMap) {
@@ -407,7 +419,11 @@ TEST(SystemSim, ThreadedFreeRunningKeepsAConsistentMap) {
   EXPECT_GE(snap->keyframes.size(), 2u);
   EXPECT_GT(snap->points.size(), 50u);
   for (const auto& p : snap->points) EXPECT_TRUE(p.p_w.allFinite());
-  EXPECT_GE((*sys)->mapper_stats().global_ba_runs, 1);
+  const auto stats = (*sys)->mapper_stats();
+  EXPECT_GE(stats.global_ba_runs, 1);
+  // Whatever the speed, the queue is bounded: a keyframe proposed while max_queue wait is refused.
+  EXPECT_LE(stats.max_queue, cfg.mapper.max_queue);
+  EXPECT_GE(stats.keyframe_latency_s.size() + 2, snap->keyframes.size());  // more after a new map
 }
 
 }  // namespace

@@ -103,10 +103,15 @@ bool Mapper::submit_keyframe(KeyFrameProposal proposal) {
   AEROPTAM_CHECK(proposal.features != nullptr, "keyframe proposal without features");
   {
     std::lock_guard lock(inbox_mutex_);
-    if (inbox_.init != InitState::kDone || inbox_.keyframes >= config_.max_queue || inbox_.finishing) return false;
+    if (inbox_.init != InitState::kDone || inbox_.finishing) return false;
+    if (inbox_.keyframes >= config_.max_queue) {
+      ++inbox_.stats.keyframes_refused;
+      return false;
+    }
     if (!deterministic_) {
-      inbox_.messages.emplace_back(std::move(proposal));
+      inbox_.messages.emplace_back(QueuedKeyFrame{std::move(proposal), std::chrono::steady_clock::now()});
       ++inbox_.keyframes;
+      inbox_.stats.max_queue = std::max(inbox_.stats.max_queue, inbox_.keyframes);
       inbox_.idle = false;
     }
   }
@@ -143,7 +148,7 @@ void Mapper::request_new_map() {
   std::lock_guard lock(inbox_mutex_);
   // A keyframe already taken out of the queue is still counted until it is processed.
   inbox_.keyframes -= static_cast<int>(
-      std::erase_if(inbox_.messages, [](const Message& m) { return std::holds_alternative<KeyFrameProposal>(m); }));
+      std::erase_if(inbox_.messages, [](const Message& m) { return std::holds_alternative<QueuedKeyFrame>(m); }));
   inbox_.init = InitState::kNone;
 }
 
@@ -217,12 +222,23 @@ void Mapper::run(std::stop_token stop) {
         abort_ba_ = !inbox_.messages.empty();
       }
     }
+    const auto started = std::chrono::steady_clock::now();
+    const auto add_busy_time = [&] {
+      const auto now = std::chrono::steady_clock::now();
+      std::lock_guard lock(inbox_mutex_);
+      inbox_.stats.busy_s += std::chrono::duration<double>(now - started).count();
+      return now;
+    };
     if (msg) {
-      const bool is_kf = std::holds_alternative<KeyFrameProposal>(*msg);
+      const auto* kf = std::get_if<QueuedKeyFrame>(&*msg);
+      const std::optional<std::chrono::steady_clock::time_point> submitted =
+          kf ? std::optional(kf->submitted) : std::nullopt;
       process(std::move(*msg));
-      if (is_kf) {
+      const auto done = add_busy_time();
+      if (submitted) {
         std::lock_guard lock(inbox_mutex_);
         --inbox_.keyframes;
+        inbox_.stats.keyframe_latency_s.push_back(std::chrono::duration<double>(done - *submitted).count());
       }
       continue;
     }
@@ -243,6 +259,7 @@ void Mapper::run(std::stop_token stop) {
         break;
     }
     publish();
+    add_busy_time();
   }
   // End of stream: one last global bundle adjustment to convergence.
   if (!stop.stop_requested() && map_.keyframes().size() >= 2) {
@@ -256,7 +273,7 @@ void Mapper::process(Message msg) {
   if (auto* init = std::get_if<InitialMapProposal>(&msg)) {
     do_initialise(std::move(*init));
   } else {
-    do_add_keyframe(std::get<KeyFrameProposal>(std::move(msg)));
+    do_add_keyframe(std::get<QueuedKeyFrame>(std::move(msg)).proposal);
   }
 }
 

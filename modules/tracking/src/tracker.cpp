@@ -415,17 +415,17 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
   return fine;
 }
 
-bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const {
+Tracker::KeyframeWish Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f,
+                                             const Attempt& a) const {
   // PTAM adds keyframes only when tracking is GOOD. A view that leaves the map (flying up to an
   // obstacle: the points behind it are occluded) turns DODGY exactly when it needs new points
   // most, so a DODGY frame with enough inliers may become a keyframe too.
   const bool usable = a.quality == TrackingStatus::kGood ||
                       (a.quality == TrackingStatus::kDodgy && a.inliers >= config_.keyframe_min_inliers_dodgy);
-  if (!usable) return false;
-  if (frame_index_ - last_keyframe_frame_ < config_.keyframe_min_frames) return false;
+  if (!usable) return KeyframeWish::kNo;
+  if (frame_index_ - last_keyframe_frame_ < config_.keyframe_min_frames) return KeyframeWish::kNo;
   // The paper's least_num: too few corners on the two finest levels for a keyframe.
-  if (!detector_.is_keyframe_candidate(f.corners.counts())) return false;
-  if (inbox_.queue_size() >= 3) return false;
+  if (!detector_.is_keyframe_candidate(f.corners.counts())) return KeyframeWish::kNo;
   const Vec3 c = a.T_c_w.inverse().translation();
   const double depth = std::max(1e-9, a.median_depth);
   // Optical axes in the world: the turn rule compares cosines (the closest-looking near keyframe).
@@ -439,13 +439,17 @@ bool Tracker::want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatur
     if (turn_rule && d / depth <= config_.keyframe_distance_ratio)
       best_cos = std::max(best_cos, axis.dot(kf.T_c_w.rotation().row(2).transpose()));
   }
-  if (nearest / depth > config_.keyframe_distance_ratio) return true;
-  if (turn_rule && best_cos < std::cos(config_.keyframe_turn_deg * std::numbers::pi / 180.0)) return true;
-  // The view is leaving the mapped area: few of the points it could see were found.
   int att = 0;
   for (int n : a.attempted) att += n;
-  return att > 0 && static_cast<double>(a.inliers) / att < config_.keyframe_low_overlap_ratio &&
-         nearest / std::max(1e-9, a.median_depth) > 0.5 * config_.keyframe_distance_ratio;
+  // Far from every keyframe, or turned away from the near ones, or leaving the mapped area (few of
+  // the points it could see were found).
+  const bool due = nearest / depth > config_.keyframe_distance_ratio ||
+                   (turn_rule && best_cos < std::cos(config_.keyframe_turn_deg * std::numbers::pi / 180.0)) ||
+                   (att > 0 && static_cast<double>(a.inliers) / att < config_.keyframe_low_overlap_ratio &&
+                    nearest / std::max(1e-9, a.median_depth) > 0.5 * config_.keyframe_distance_ratio);
+  if (!due) return KeyframeWish::kNo;
+  // PTAM's rule: no keyframe while the mapper still has keyframes queued (it is not keeping up).
+  return inbox_.queue_size() >= 3 ? KeyframeWish::kMapperBusy : KeyframeWish::kYes;
 }
 
 bool Tracker::relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
@@ -660,7 +664,9 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
   r.median_depth = a.median_depth;
   r.measurements = a.measurements;
 
-  if (want_keyframe(*snap, *frame, a)) {
+  const KeyframeWish wish = want_keyframe(*snap, *frame, a);
+  r.keyframe_deferred = wish == KeyframeWish::kMapperBusy;
+  if (wish == KeyframeWish::kYes) {
     const bool normal_contrast = !low_contrast(*frame);
     make_candidates(*frame, normal_contrast && static_cast<int>(a.measurements.size()) < config_.weak_candidates_below_measurements);
     map::KeyFrameProposal kp;
@@ -671,6 +677,8 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     if (inbox_.submit_keyframe(std::move(kp))) {
       r.keyframe_proposed = true;
       last_keyframe_frame_ = frame_index_;
+    } else {
+      r.keyframe_deferred = true;
     }
   }
   return r;

@@ -10,6 +10,7 @@
 // bit-identical run to run. Either way readers see the map only through Map::snapshot().
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -116,6 +117,14 @@ struct MapperStats {
   /// Points found again in other keyframes by data-association refinement.
   int refound = 0;
   std::string last_failure;
+  /// How the mapper on its thread keeps up with the input (threaded mode; deterministic mode
+  /// takes each keyframe in at once: no queue, latency 0, busy_s 0):
+  int keyframes_refused = 0;  ///< proposals refused because max_queue keyframes were waiting
+  int max_queue = 0;          ///< most keyframes waiting at once, the one being added included
+  /// Per keyframe taken in: seconds (steady clock) from its submission until it was in the map
+  /// with its new points, before the bundle adjustment it makes due.
+  std::vector<double> keyframe_latency_s;
+  double busy_s = 0;  ///< time spent on tasks (keyframes, bundle adjustment, refinement), not waiting
 };
 
 class Mapper final : public map::MapperInbox {
@@ -145,7 +154,11 @@ class Mapper final : public map::MapperInbox {
   MapperStats stats() const;
 
  private:
-  using Message = std::variant<InitialMapProposal, KeyFrameProposal>;
+  struct QueuedKeyFrame {
+    KeyFrameProposal proposal;
+    std::chrono::steady_clock::time_point submitted;
+  };
+  using Message = std::variant<InitialMapProposal, QueuedKeyFrame>;
   void run(std::stop_token stop);
   void process(Message msg);
   void do_initialise(InitialMapProposal p);

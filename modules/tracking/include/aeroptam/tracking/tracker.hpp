@@ -221,6 +221,9 @@ struct FrameResult {
   std::vector<map::Measurement> measurements;
   bool coarse_stage = false;
   bool keyframe_proposed = false;
+  /// A keyframe was due but the mapper did not take it (keyframes still queued: it is not keeping
+  /// up with the input), so the tracker asks again on the next frames.
+  bool keyframe_deferred = false;
   bool relocalised = false;
   bool initialised_here = false;  ///< the map was created with this frame as the second keyframe
   /// Which map the pose is in: 0 for the first, +1 for each new map built after the tracker gave
@@ -317,7 +320,8 @@ class Tracker {
   /// Tries the poses in order; fills r and returns true for the first that tracks GOOD.
   bool relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
                   FrameResult& r);
-  bool want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
+  enum class KeyframeWish { kNo, kYes, kMapperBusy };
+  KeyframeWish want_keyframe(const map::MapSnapshot& snap, const map::FrameFeatures& f, const Attempt& a) const;
   void make_candidates(map::FrameFeatures& f, bool with_weak = false);
   /// With `readout` as the rolling shutter's; each posed frame's ReadoutObservation and interval
   /// go to `observations` when given.
