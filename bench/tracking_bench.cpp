@@ -100,22 +100,38 @@ const system::SystemConfig& bench_config() {
   return cfg;
 }
 
-void run(benchmark::State& state, const Loaded& seq) {
+// How frames reach the tracker: after the mapper took in the queued keyframes (outside the timing),
+// or in real time: each frame at its timestamp (from the first frame's wall time), the mapper never
+// waited for; a late frame is processed at once (counted: late_frames).
+enum class Feed { kAfterMapper, kRealTime };
+
+void run(benchmark::State& state, const Loaded& seq, Feed feed = Feed::kAfterMapper) {
   const system::SystemConfig& base = bench_config();  // a bad file ends the bench here
   if (!seq.error.empty() || seq.frames.empty()) {
     state.SkipWithError(seq.error.empty() ? "no frames" : seq.error.c_str());
     return;
   }
-  std::vector<double> ms, ms_tracked, ms_init;
-  int tracked = 0, frames = 0;
+  std::vector<double> ms, ms_tracked, ms_init, latency;
+  int tracked = 0, frames = 0, deferred = 0, late = 0, max_queue = 0;
+  double busy = 0, wall = 0;
   for (auto _ : state) {
     system::SystemConfig cfg = base;
     cfg.deterministic = false;
+    cfg.pace_to_mapper = false;
     tracking::resolve_readout_estimation(cfg.tracker, seq.rolling_shutter);  // as aeroptam run
     auto sys = system::System::create(seq.camera, cfg);
     double total = 0;
+    const auto start = std::chrono::steady_clock::now();
+    const double t_first = seq.frames.front().first;
     for (const auto& [t, img] : seq.frames) {
-      (*sys)->wait_for_mapper();
+      if (feed == Feed::kAfterMapper) {
+        (*sys)->wait_for_mapper();
+      } else {
+        const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                     std::chrono::duration<double>(t - t_first));
+        if (std::chrono::steady_clock::now() > due) ++late;
+        std::this_thread::sleep_until(due);
+      }
       const auto t0 = std::chrono::steady_clock::now();
       const auto r = (*sys)->process(img, t);
       const double d = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -123,59 +139,6 @@ void run(benchmark::State& state, const Loaded& seq) {
       ms.push_back(d);
       if (r.T_c_w) ms_tracked.push_back(d);
       if (r.status == tracking::TrackingStatus::kInitialising) ms_init.push_back(d);
-      tracked += r.T_c_w ? 1 : 0;
-      ++frames;
-    }
-    (*sys)->finish();
-    state.SetIterationTime(total / 1000.0);
-  }
-  auto q = [](std::vector<double>& v, double p) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    return v[static_cast<size_t>(p * static_cast<double>(v.size() - 1))];
-  };
-  state.counters["median_ms"] = q(ms, 0.5);
-  state.counters["p95_ms"] = q(ms, 0.95);
-  state.counters["max_ms"] = q(ms, 1.0);
-  state.counters["tracked_median_ms"] = q(ms_tracked, 0.5);
-  state.counters["tracked_p95_ms"] = q(ms_tracked, 0.95);
-  state.counters["init_median_ms"] = q(ms_init, 0.5);
-  state.counters["tracked"] = static_cast<double>(tracked) / std::max(frames, 1);
-  state.SetItemsProcessed(frames);
-}
-
-// In real time: each frame is handed over at its timestamp (from the first frame's wall time), the
-// mapper is never waited for; a frame that is late is processed at once (the counters say whether
-// the tracker kept up too: late_frames).
-void run_real_time(benchmark::State& state, const Loaded& seq) {
-  const system::SystemConfig& base = bench_config();
-  if (!seq.error.empty() || seq.frames.empty()) {
-    state.SkipWithError(seq.error.empty() ? "no frames" : seq.error.c_str());
-    return;
-  }
-  std::vector<double> ms, ms_tracked, latency;
-  int tracked = 0, frames = 0, deferred = 0, late = 0, max_queue = 0;
-  double busy = 0, wall = 0;
-  for (auto _ : state) {
-    system::SystemConfig cfg = base;
-    cfg.deterministic = false;
-    cfg.pace_to_mapper = false;
-    tracking::resolve_readout_estimation(cfg.tracker, seq.rolling_shutter);
-    auto sys = system::System::create(seq.camera, cfg);
-    double total = 0;
-    const auto start = std::chrono::steady_clock::now();
-    const double t_first = seq.frames.front().first;
-    for (const auto& [t, img] : seq.frames) {
-      const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                   std::chrono::duration<double>(t - t_first));
-      if (std::chrono::steady_clock::now() > due) ++late;
-      std::this_thread::sleep_until(due);
-      const auto t0 = std::chrono::steady_clock::now();
-      const auto r = (*sys)->process(img, t);
-      const double d = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      total += d;
-      ms.push_back(d);
-      if (r.T_c_w) ms_tracked.push_back(d);
       tracked += r.T_c_w ? 1 : 0;
       deferred += r.keyframe_deferred ? 1 : 0;
       ++frames;
@@ -195,14 +158,19 @@ void run_real_time(benchmark::State& state, const Loaded& seq) {
   };
   state.counters["median_ms"] = q(ms, 0.5);
   state.counters["p95_ms"] = q(ms, 0.95);
+  state.counters["max_ms"] = q(ms, 1.0);
   state.counters["tracked_median_ms"] = q(ms_tracked, 0.5);
+  state.counters["tracked_p95_ms"] = q(ms_tracked, 0.95);
+  state.counters["init_median_ms"] = q(ms_init, 0.5);
   state.counters["tracked"] = static_cast<double>(tracked) / std::max(frames, 1);
-  state.counters["keyframe_latency_median_ms"] = 1e3 * q(latency, 0.5);
-  state.counters["keyframe_latency_max_ms"] = 1e3 * q(latency, 1.0);
-  state.counters["mapper_busy"] = wall > 0 ? busy / wall : 0.0;
-  state.counters["keyframes_deferred"] = deferred;
-  state.counters["max_queue"] = max_queue;
-  state.counters["late_frames"] = late;
+  if (feed == Feed::kRealTime) {
+    state.counters["keyframe_latency_median_ms"] = 1e3 * q(latency, 0.5);
+    state.counters["keyframe_latency_max_ms"] = 1e3 * q(latency, 1.0);
+    state.counters["mapper_busy"] = wall > 0 ? busy / wall : 0.0;
+    state.counters["keyframes_deferred"] = deferred;
+    state.counters["max_queue"] = max_queue;
+    state.counters["late_frames"] = late;
+  }
   state.SetItemsProcessed(frames);
 }
 
@@ -234,7 +202,7 @@ void BM_TrackSim480(benchmark::State& state) { run(state, sim480()); }
 void BM_TrackSim360(benchmark::State& state) { run(state, sim360()); }
 void BM_RealTimeRoom(benchmark::State& state) {
   static const Loaded seq = load(render_survey(640, 480, 600));
-  run_real_time(state, seq);
+  run(state, seq, Feed::kRealTime);
 }
 
 BENCHMARK(BM_TrackTum)->Name("BM_TrackSequence/tum_fr1_xyz_37")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
