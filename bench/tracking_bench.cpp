@@ -22,6 +22,7 @@
 // AEROPTAM_BENCH_CONFIG=FILE.yaml times a configuration other than the default (the format of
 // `aeroptam run --config`; `deterministic` is always off here).
 #include <benchmark/benchmark.h>
+#include <fmt/format.h>
 #include <glog/logging.h>
 
 #include <algorithm>
@@ -68,10 +69,8 @@ Loaded load(const fs::path& dir) {
 }
 
 fs::path render_survey(int w, int h, int frames = 240) {
-  char name[96];
-  if (frames == 240) std::snprintf(name, sizeof name, "aeroptam_bench_survey_%dx%d", w, h);
-  else std::snprintf(name, sizeof name, "aeroptam_bench_survey_%dx%d_%d", w, h, frames);
-  const fs::path dir = fs::temp_directory_path() / name;
+  const std::string suffix = frames == 240 ? std::string() : fmt::format("_{}", frames);
+  const fs::path dir = fs::temp_directory_path() / fmt::format("aeroptam_bench_survey_{}x{}{}", w, h, suffix);
   if (fs::exists(dir / "frames.txt")) return dir;
   auto scene = sim::load_builtin_scene("meeting-room");
   auto flight = sim::make_flight("survey", *scene, 1);
@@ -102,7 +101,7 @@ const system::SystemConfig& bench_config() {
 
 // How frames reach the tracker: after the mapper took in the queued keyframes (outside the timing),
 // or in real time: each frame at its timestamp (from the first frame's wall time), the mapper never
-// waited for; a late frame is processed at once (counted: late_frames).
+// waited for; a frame more than 1 ms late is processed at once (counted: late_frames).
 enum class Feed { kAfterMapper, kRealTime };
 
 void run(benchmark::State& state, const Loaded& seq, Feed feed = Feed::kAfterMapper) {
@@ -129,7 +128,7 @@ void run(benchmark::State& state, const Loaded& seq, Feed feed = Feed::kAfterMap
       } else {
         const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                      std::chrono::duration<double>(t - t_first));
-        if (std::chrono::steady_clock::now() > due) ++late;
+        if (std::chrono::steady_clock::now() > due + std::chrono::milliseconds(1)) ++late;
         std::this_thread::sleep_until(due);
       }
       const auto t0 = std::chrono::steady_clock::now();

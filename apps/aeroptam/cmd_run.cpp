@@ -350,6 +350,8 @@ int run(const RunArgs& a) {
   }
   if (tty) std::fprintf(stderr, "\n");
   if (interrupted) std::fprintf(stderr, "aeroptam: interrupted after %ld frames; writing the outputs\n", frames);
+  // The mapper's busy share is of the frame loop's time (its final global BA comes after it).
+  const double loop_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const std::vector<perception::WarningEvent> final_events = (*sys)->finish();
   for (const auto& ev : final_events) write_warning(ev);
   const auto snap = (*sys)->map_snapshot();
@@ -390,12 +392,12 @@ int run(const RunArgs& a) {
                   {"refound", stats.refound},
                   {"keyframes_taken_in", stats.keyframe_latency_s.size()},
                   {"keyframes_deferred", keyframes_deferred},
-                  {"keyframes_refused", stats.keyframes_refused},
+                  {"keyframes_dropped", stats.keyframes_dropped},
                   {"max_queue", stats.max_queue},
                   {"keyframe_latency_ms", {{"median", 1e3 * eval::percentile(stats.keyframe_latency_s, 0.5)},
                                            {"max", 1e3 * eval::percentile(stats.keyframe_latency_s, 1.0)}}},
                   {"busy_s", stats.busy_s},
-                  {"busy_fraction", wall > 0 ? stats.busy_s / wall : 0.0}}},
+                  {"busy_fraction", loop_wall > 0 ? stats.busy_s / loop_wall : 0.0}}},
       {"last_message", last_message},
       {"interrupted", interrupted},
       {"error", error.empty() ? not_initialised : error},
@@ -444,10 +446,10 @@ int run(const RunArgs& a) {
         cfg.deterministic
             ? std::string()
             : fmt::format("mapper: {} keyframes taken in, {:.0f} ms after their proposal (median; max {:.0f}), busy "
-                          "{:.0f} % of the wall time, {} frames' keyframes deferred (its queue full)\n",
+                          "{:.0f} % of the time, {} frames' keyframes deferred (its queue full)\n",
                           stats.keyframe_latency_s.size(), 1e3 * eval::percentile(stats.keyframe_latency_s, 0.5),
                           1e3 * eval::percentile(stats.keyframe_latency_s, 1.0),
-                          wall > 0 ? 100.0 * stats.busy_s / wall : 0.0, keyframes_deferred);
+                          loop_wall > 0 ? 100.0 * stats.busy_s / loop_wall : 0.0, keyframes_deferred);
     std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {} (+{} posed before it)  keyframes {}  points {}  relocalisations {}\n",
                              frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame, backfilled,
                              snap->keyframes.size(), snap->points.size(), (*sys)->relocalisations())

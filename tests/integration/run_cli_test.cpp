@@ -115,9 +115,11 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
   ASSERT_EQ(paced.code, 0) << paced.err;
   const nlohmann::json p = read_json(dir / "p" / "run.json");
   const auto& m = p["mapper"];
+  ASSERT_GT(p["keyframes"].get<int>(), 2) << p;
+  ASSERT_EQ(p["maps"], 1) << p;
   EXPECT_EQ(m["keyframes_taken_in"].get<int>(), p["keyframes"].get<int>() - 2) << m;
   EXPECT_EQ(m["max_queue"], 1) << m;
-  EXPECT_EQ(m["keyframes_refused"], 0) << m;
+  EXPECT_EQ(m["keyframes_dropped"], 0) << m;
   EXPECT_EQ(m["keyframes_deferred"], 0) << m;
   EXPECT_GT(m["busy_s"].get<double>(), 0.0) << m;
   EXPECT_GE(m["keyframe_latency_ms"]["max"].get<double>(), m["keyframe_latency_ms"]["median"].get<double>()) << m;

@@ -12,6 +12,8 @@
 #include "aeroptam/eval/trajectory_eval.hpp"
 #include "aeroptam/image/pyramid.hpp"
 #include "aeroptam/io/frame_source.hpp"
+#include "aeroptam/map/inbox.hpp"
+#include "aeroptam/mapping/mapper.hpp"
 #include "aeroptam/sim/sequence.hpp"
 #include "aeroptam/system/system.hpp"
 #include "aeroptam/testing/data.hpp"
@@ -377,14 +379,16 @@ TEST(SystemSim, ThreadedMappingTracksTheSameFlight) {
     }
   }
   EXPECT_EQ(with_backfill, 1);
-  // How the mapper kept up: paced, no keyframe waits behind another, none is refused or deferred,
-  // and every keyframe after the initial two was taken in with its latency measured.
+  // How the mapper kept up: paced, no keyframe waits behind another, none is deferred, and every
+  // proposed keyframe (all after the initial two) was taken in once, with its latency measured.
   EXPECT_EQ(r.mapper.max_queue, 1);
-  EXPECT_EQ(r.mapper.keyframes_refused, 0);
   for (const auto& f : r.results) EXPECT_FALSE(f.keyframe_deferred) << f.index;
   ASSERT_EQ(r.maps, 1);
   ASSERT_GE(r.map->keyframes.size(), 4u);
   EXPECT_EQ(r.mapper.keyframe_latency_s.size(), r.map->keyframes.size() - 2);
+  const auto proposed = std::count_if(r.results.begin(), r.results.end(), [](const auto& f) { return f.keyframe_proposed; });
+  EXPECT_EQ(static_cast<size_t>(proposed), r.mapper.keyframe_latency_s.size());
+  EXPECT_EQ(r.mapper.keyframes_dropped, 0);
   for (double l : r.mapper.keyframe_latency_s) EXPECT_TRUE(l > 0 && l < 60) << l;
   EXPECT_GT(r.mapper.busy_s, 0.0);
 }
@@ -400,12 +404,13 @@ TEST(SystemSim, ThreadedFreeRunningKeepsAConsistentMap) {
   ASSERT_TRUE(input.ok());
   auto sys = system::System::create(input->calibration->camera, cfg);
   ASSERT_TRUE(sys.ok());
-  int frames = 0, posed = 0;
+  int frames = 0, posed = 0, proposed = 0;
   while (true) {
     auto f = input->source->next();
     ASSERT_TRUE(f.ok());
     if (!f->has_value()) break;
     const auto res = (*sys)->process((*f)->grey, (*f)->t_s);
+    proposed += res.keyframe_proposed ? 1 : 0;
     if (res.T_c_w) {
       ++posed;
       EXPECT_TRUE(res.T_c_w->matrix().allFinite()) << "frame " << frames;
@@ -421,9 +426,71 @@ TEST(SystemSim, ThreadedFreeRunningKeepsAConsistentMap) {
   for (const auto& p : snap->points) EXPECT_TRUE(p.p_w.allFinite());
   const auto stats = (*sys)->mapper_stats();
   EXPECT_GE(stats.global_ba_runs, 1);
-  // Whatever the speed, the queue is bounded: a keyframe proposed while max_queue wait is refused.
-  EXPECT_LE(stats.max_queue, cfg.mapper.max_queue);
-  EXPECT_GE(stats.keyframe_latency_s.size() + 2, snap->keyframes.size());  // more after a new map
+  // Whatever the speed, every proposed keyframe was taken in (with its latency) or dropped for a
+  // new map, once.
+  EXPECT_EQ(static_cast<size_t>(proposed), stats.keyframe_latency_s.size() + static_cast<size_t>(stats.keyframes_dropped));
+}
+
+// A mapper inbox that reports a full queue on demand, passing everything else on.
+class GatedInbox final : public map::MapperInbox {
+ public:
+  explicit GatedInbox(map::MapperInbox& inner) : inner_(inner) {}
+  bool full = false;
+  int submitted_while_full = 0;
+  void submit_initialisation(map::InitialMapProposal p) override { inner_.submit_initialisation(std::move(p)); }
+  bool submit_keyframe(map::KeyFrameProposal p) override {
+    submitted_while_full += full ? 1 : 0;
+    return inner_.submit_keyframe(std::move(p));
+  }
+  bool queue_full() const override { return full || inner_.queue_full(); }
+  map::InitState init_state() const override { return inner_.init_state(); }
+  std::string init_failure() const override { return inner_.init_failure(); }
+  void acknowledge_init_failure() override { inner_.acknowledge_init_failure(); }
+  void request_new_map() override { inner_.request_new_map(); }
+  bool cancel_new_map() override { return inner_.cancel_new_map(); }
+
+ private:
+  map::MapperInbox& inner_;
+};
+
+TEST(SystemSim, AFullMapperQueueDefersTheDueKeyframeToTheFirstFrameWithRoom) {
+  // The tracker's side of a mapper that does not keep up (PTAM's rule): while the queue is full a
+  // due keyframe is not proposed but reported deferred, frame after frame; the first frame with
+  // room proposes it.
+  const auto seq = simulated("survey", 240);
+  auto input = io::open_input(seq.string(), std::nullopt);
+  ASSERT_TRUE(input.ok());
+  const Camera camera = input->calibration->camera;
+  const system::SystemConfig cfg = deterministic_config();
+  map::Map map(camera);
+  mapping::Mapper mapper(map, cfg.mapper, /*deterministic=*/true);
+  GatedInbox inbox(mapper);
+  tracking::Tracker tracker(camera, cfg.tracker, map, inbox);
+  int frame = 0, first_proposal = -1, deferred_in_gate = 0, proposed_in_gate = 0, first_after_gate = -1;
+  constexpr int kGateFrames = 45;
+  while (true) {
+    auto f = input->source->next();
+    ASSERT_TRUE(f.ok());
+    if (!f->has_value()) break;
+    const bool gated = first_proposal >= 0 && frame > first_proposal && frame <= first_proposal + kGateFrames;
+    inbox.full = gated;
+    const auto r = tracker.track(tracker.prepare((*f)->grey, (*f)->t_s));
+    if (first_proposal < 0 && r.keyframe_proposed) first_proposal = frame;
+    if (gated) {
+      deferred_in_gate += r.keyframe_deferred ? 1 : 0;
+      proposed_in_gate += r.keyframe_proposed ? 1 : 0;
+    } else {
+      EXPECT_FALSE(r.keyframe_deferred) << frame;
+      if (first_proposal >= 0 && frame > first_proposal + kGateFrames && first_after_gate < 0 && r.keyframe_proposed)
+        first_after_gate = frame;
+    }
+    ++frame;
+  }
+  ASSERT_GE(first_proposal, 0) << "no keyframe after the initial map";
+  EXPECT_EQ(proposed_in_gate, 0);
+  EXPECT_EQ(inbox.submitted_while_full, 0);
+  EXPECT_GE(deferred_in_gate, 10);  // 1.5 s of the survey's flight: a keyframe falls due in it
+  EXPECT_EQ(first_after_gate, first_proposal + kGateFrames + 1);
 }
 
 }  // namespace

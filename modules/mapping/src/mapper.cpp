@@ -103,11 +103,7 @@ bool Mapper::submit_keyframe(KeyFrameProposal proposal) {
   AEROPTAM_CHECK(proposal.features != nullptr, "keyframe proposal without features");
   {
     std::lock_guard lock(inbox_mutex_);
-    if (inbox_.init != InitState::kDone || inbox_.finishing) return false;
-    if (inbox_.keyframes >= config_.max_queue) {
-      ++inbox_.stats.keyframes_refused;
-      return false;
-    }
+    if (inbox_.init != InitState::kDone || inbox_.keyframes >= config_.max_queue || inbox_.finishing) return false;
     if (!deterministic_) {
       inbox_.messages.emplace_back(QueuedKeyFrame{std::move(proposal), std::chrono::steady_clock::now()});
       ++inbox_.keyframes;
@@ -124,9 +120,9 @@ bool Mapper::submit_keyframe(KeyFrameProposal proposal) {
   return true;
 }
 
-int Mapper::queue_size() const {
+bool Mapper::queue_full() const {
   std::lock_guard lock(inbox_mutex_);
-  return inbox_.keyframes;
+  return inbox_.keyframes >= config_.max_queue;
 }
 
 InitState Mapper::init_state() const {
@@ -147,8 +143,10 @@ void Mapper::acknowledge_init_failure() {
 void Mapper::request_new_map() {
   std::lock_guard lock(inbox_mutex_);
   // A keyframe already taken out of the queue is still counted until it is processed.
-  inbox_.keyframes -= static_cast<int>(
+  const int dropped = static_cast<int>(
       std::erase_if(inbox_.messages, [](const Message& m) { return std::holds_alternative<QueuedKeyFrame>(m); }));
+  inbox_.keyframes -= dropped;
+  inbox_.stats.keyframes_dropped += dropped;
   inbox_.init = InitState::kNone;
 }
 
@@ -222,23 +220,18 @@ void Mapper::run(std::stop_token stop) {
         abort_ba_ = !inbox_.messages.empty();
       }
     }
-    const auto started = std::chrono::steady_clock::now();
-    const auto add_busy_time = [&] {
-      const auto now = std::chrono::steady_clock::now();
-      std::lock_guard lock(inbox_mutex_);
-      inbox_.stats.busy_s += std::chrono::duration<double>(now - started).count();
-      return now;
-    };
+    using Clock = std::chrono::steady_clock;
+    const Clock::time_point started = Clock::now();
     if (msg) {
-      const auto* kf = std::get_if<QueuedKeyFrame>(&*msg);
-      const std::optional<std::chrono::steady_clock::time_point> submitted =
-          kf ? std::optional(kf->submitted) : std::nullopt;
+      const bool is_kf = std::holds_alternative<QueuedKeyFrame>(*msg);
+      const Clock::time_point submitted = is_kf ? std::get<QueuedKeyFrame>(*msg).submitted : started;
       process(std::move(*msg));
-      const auto done = add_busy_time();
-      if (submitted) {
-        std::lock_guard lock(inbox_mutex_);
+      const Clock::time_point done = Clock::now();
+      std::lock_guard lock(inbox_mutex_);
+      inbox_.stats.busy_s += std::chrono::duration<double>(done - started).count();
+      if (is_kf) {
         --inbox_.keyframes;
-        inbox_.stats.keyframe_latency_s.push_back(std::chrono::duration<double>(done - *submitted).count());
+        inbox_.stats.keyframe_latency_s.push_back(std::chrono::duration<double>(done - submitted).count());
       }
       continue;
     }
@@ -259,7 +252,9 @@ void Mapper::run(std::stop_token stop) {
         break;
     }
     publish();
-    add_busy_time();
+    const Clock::time_point done = Clock::now();
+    std::lock_guard lock(inbox_mutex_);
+    inbox_.stats.busy_s += std::chrono::duration<double>(done - started).count();
   }
   // End of stream: one last global bundle adjustment to convergence.
   if (!stop.stop_requested() && map_.keyframes().size() >= 2) {

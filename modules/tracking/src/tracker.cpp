@@ -448,8 +448,8 @@ Tracker::KeyframeWish Tracker::want_keyframe(const map::MapSnapshot& snap, const
                    (att > 0 && static_cast<double>(a.inliers) / att < config_.keyframe_low_overlap_ratio &&
                     nearest / std::max(1e-9, a.median_depth) > 0.5 * config_.keyframe_distance_ratio);
   if (!due) return KeyframeWish::kNo;
-  // PTAM's rule: no keyframe while the mapper still has keyframes queued (it is not keeping up).
-  return inbox_.queue_size() >= 3 ? KeyframeWish::kMapperBusy : KeyframeWish::kYes;
+  // PTAM's rule: no keyframe while the mapper's queue is full (it is not keeping up).
+  return inbox_.queue_full() ? KeyframeWish::kMapperBusy : KeyframeWish::kYes;
 }
 
 bool Tracker::relocalise(const map::MapSnapshot& snap, const map::FrameFeatures& frame, const std::vector<SE3>& poses,
@@ -677,8 +677,6 @@ FrameResult Tracker::track(const std::shared_ptr<map::FrameFeatures>& frame, con
     if (inbox_.submit_keyframe(std::move(kp))) {
       r.keyframe_proposed = true;
       last_keyframe_frame_ = frame_index_;
-    } else {
-      r.keyframe_deferred = true;
     }
   }
   return r;

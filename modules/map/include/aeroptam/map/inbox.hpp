@@ -42,8 +42,9 @@ class MapperInbox {
   virtual void submit_initialisation(InitialMapProposal proposal) = 0;
   /// Proposes a keyframe; false (nothing queued) when the inbox is full or there is no map yet.
   virtual bool submit_keyframe(KeyFrameProposal proposal) = 0;
-  /// Keyframes waiting to be processed.
-  virtual int queue_size() const = 0;
+  /// As many keyframes wait as the mapper queues (MapperConfig::max_queue): a proposal now would be
+  /// refused, the mapper is not keeping up with the input.
+  virtual bool queue_full() const = 0;
   virtual InitState init_state() const = 0;
   /// Reason of the last refused initialisation.
   virtual std::string init_failure() const = 0;

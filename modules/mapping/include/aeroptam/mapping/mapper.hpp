@@ -5,7 +5,7 @@
 // and removes bad points in idle time.
 //
 // Threads: in threaded mode the work runs on the Mapper's own std::jthread; the tracker's thread
-// only calls submit_*() / queue_size() / status(), which touch the inbox (one mutex). In
+// only calls submit_*() / queue_full() / status(), which touch the inbox (one mutex). In
 // deterministic mode there is no thread: submit_*() does the work inline, in order, so results are
 // bit-identical run to run. Either way readers see the map only through Map::snapshot().
 #include <array>
@@ -117,14 +117,16 @@ struct MapperStats {
   /// Points found again in other keyframes by data-association refinement.
   int refound = 0;
   std::string last_failure;
-  /// How the mapper on its thread keeps up with the input (threaded mode; deterministic mode
-  /// takes each keyframe in at once: no queue, latency 0, busy_s 0):
-  int keyframes_refused = 0;  ///< proposals refused because max_queue keyframes were waiting
-  int max_queue = 0;          ///< most keyframes waiting at once, the one being added included
-  /// Per keyframe taken in: seconds (steady clock) from its submission until it was in the map
-  /// with its new points, before the bundle adjustment it makes due.
+  /// How the mapper on its thread keeps up with the input (threaded mode only: deterministic mode
+  /// adds each keyframe inline, with no queue, and leaves these at zero / empty):
+  int max_queue = 0;  ///< most keyframes waiting at once, the one being added included
+  /// Per keyframe taken in from the queue: seconds (steady clock) from its submission until it
+  /// was in the map with its new points, before the bundle adjustment it makes due.
   std::vector<double> keyframe_latency_s;
-  double busy_s = 0;  ///< time spent on tasks (keyframes, bundle adjustment, refinement), not waiting
+  int keyframes_dropped = 0;  ///< queued keyframes dropped by request_new_map, never taken in
+  /// Time spent on tasks in the run loop (keyframes, bundle adjustment, refinement), not waiting
+  /// for work; the final global bundle adjustment after the input ended is not in it.
+  double busy_s = 0;
 };
 
 class Mapper final : public map::MapperInbox {
@@ -137,7 +139,7 @@ class Mapper final : public map::MapperInbox {
   // map::MapperInbox (tracker thread).
   void submit_initialisation(InitialMapProposal proposal) override;
   bool submit_keyframe(KeyFrameProposal proposal) override;
-  int queue_size() const override;
+  bool queue_full() const override;
   InitState init_state() const override;
   std::string init_failure() const override;
   void acknowledge_init_failure() override;
@@ -182,7 +184,8 @@ class Mapper final : public map::MapperInbox {
   map::PointId refind_from_ = 0;  // first point id not yet searched for in older keyframes
   int keyframes_since_global_ = 0;
 
-  // Inbox: written by the tracker's thread, read by the mapping thread; guarded by inbox_mutex_.
+  // Inbox, guarded by inbox_mutex_: the tracker's thread queues messages and the mapping thread
+  // takes them; stats are written by both (the queue's length on submission, the mapper's work).
   struct Inbox {
     std::deque<Message> messages;
     int keyframes = 0;

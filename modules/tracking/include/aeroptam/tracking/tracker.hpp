@@ -221,9 +221,8 @@ struct FrameResult {
   std::vector<map::Measurement> measurements;
   bool coarse_stage = false;
   bool keyframe_proposed = false;
-  /// A keyframe was due but the mapper did not take it, so the tracker asks again on the next
-  /// frames: keyframes were still queued (it is not keeping up with the input), or, rarely, its
-  /// inbox refused it (a new map pending, the input finishing).
+  /// A keyframe was due but the mapper's queue was full (MapperInbox::queue_full: it is not
+  /// keeping up with the input), so the tracker asks again on the next frames.
   bool keyframe_deferred = false;
   bool relocalised = false;
   bool initialised_here = false;  ///< the map was created with this frame as the second keyframe
