@@ -442,14 +442,16 @@ int run(const RunArgs& a) {
   if (auto st = report::write_report(out / "report.html", rep); !st && error.empty()) error = st.error().message;
   if (!a.quiet) {
     // Threaded mapping: did the mapper keep up with the input (deterministic mode maps inline)?
-    const std::string mapper_line =
-        cfg.deterministic
-            ? std::string()
-            : fmt::format("mapper: {} keyframes taken in, {:.0f} ms after their proposal (median; max {:.0f}), busy "
-                          "{:.0f} % of the time, {} frames' keyframes deferred (its queue full)\n",
-                          stats.keyframe_latency_s.size(), 1e3 * eval::percentile(stats.keyframe_latency_s, 0.5),
-                          1e3 * eval::percentile(stats.keyframe_latency_s, 1.0),
-                          loop_wall > 0 ? 100.0 * stats.busy_s / loop_wall : 0.0, keyframes_deferred);
+    std::string mapper_line;
+    if (!cfg.deterministic) {
+      const auto& lat = stats.keyframe_latency_s;
+      const std::string taken =
+          lat.empty() ? std::string("no keyframe through its queue")
+                      : fmt::format("{} keyframes taken in {:.0f} ms after their proposal (median; max {:.0f})", lat.size(),
+                                    1e3 * eval::percentile(lat, 0.5), 1e3 * eval::percentile(lat, 1.0));
+      mapper_line = fmt::format("mapper: {}, busy {:.0f} % of the time, {} frames' keyframes deferred (its queue full)\n",
+                                taken, loop_wall > 0 ? 100.0 * stats.busy_s / loop_wall : 0.0, keyframes_deferred);
+    }
     std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {} (+{} posed before it)  keyframes {}  points {}  relocalisations {}\n",
                              frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame, backfilled,
                              snap->keyframes.size(), snap->points.size(), (*sys)->relocalisations())

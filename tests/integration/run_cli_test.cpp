@@ -123,7 +123,7 @@ TEST(RunCli, WritesEveryOutputOnTheInputsTimestampsAndRerunsIdentically) {
   EXPECT_EQ(m["keyframes_deferred"], 0) << m;
   EXPECT_GT(m["busy_s"].get<double>(), 0.0) << m;
   EXPECT_GE(m["keyframe_latency_ms"]["max"].get<double>(), m["keyframe_latency_ms"]["median"].get<double>()) << m;
-  const std::string line = "mapper: " + std::to_string(m["keyframes_taken_in"].get<int>()) + " keyframes taken in";
+  const std::string line = "mapper: " + std::to_string(m["keyframes_taken_in"].get<int>()) + " keyframes taken in ";
   EXPECT_NE(paced.out.find(line), std::string::npos) << paced.out;
 }
 
