@@ -167,10 +167,14 @@ int run(const RunArgs& a) {
   g_interrupted = false;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  // Wakes a paced or paused playback when a signal arrives.
-  std::jthread signal_watch([&playback](std::stop_token st) {
+  // Wakes a paced or paused playback, and a source waiting for a frame (a stalled live camera),
+  // when a signal arrives.
+  std::jthread signal_watch([&playback, src = opened->source.get()](std::stop_token st) {
     while (!st.stop_requested()) {
-      if (g_interrupted && playback) playback->stop();
+      if (g_interrupted) {
+        if (playback) playback->stop();
+        src->interrupt();
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   });
@@ -257,7 +261,10 @@ int run(const RunArgs& a) {
       error = next.error().message;
       break;
     }
-    if (!next->has_value()) break;
+    if (!next->has_value()) {
+      interrupted = g_interrupted;  // the signal watcher ended a source that was waiting
+      break;
+    }
     const io::Frame& frame = **next;
     if (playback && !playback->wait_turn(frame.t_s)) {
       interrupted = true;

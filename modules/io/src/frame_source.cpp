@@ -715,6 +715,7 @@ struct PrefetchingSource::State {
   std::deque<Item> queue;
   size_t frames_queued = 0;
   size_t dropped = 0;
+  bool interrupted = false;  // interrupt(): the consumer gets the end of the stream
 
   // Consumer-thread only.
   bool ended = false;
@@ -794,13 +795,25 @@ size_t PrefetchingSource::dropped() const {
   return state_->dropped;
 }
 
+void PrefetchingSource::interrupt() {
+  {
+    std::lock_guard lk(state_->m);
+    state_->interrupted = true;
+  }
+  state_->not_empty.notify_all();
+}
+
 Result<std::optional<Frame>> PrefetchingSource::next() {
   State& s = *state_;
   if (s.error) return *s.error;
   if (s.ended) return std::optional<Frame>();
   std::unique_lock lk(s.m);
   while (true) {
-    s.not_empty.wait(lk, [&] { return !s.queue.empty(); });
+    s.not_empty.wait(lk, [&] { return !s.queue.empty() || s.interrupted; });
+    if (s.interrupted) {
+      s.ended = true;
+      return std::optional<Frame>();
+    }
     State::Item item = std::move(s.queue.front());
     s.queue.pop_front();
     switch (item.kind) {

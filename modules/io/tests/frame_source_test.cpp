@@ -562,5 +562,56 @@ TEST(PrefetchingSource, DestroyedMidStreamJoinsCleanly) {
   }  // destructor must stop the blocked decoder thread and join it
 }
 
+// A live camera that delivers `frames` frames, then stalls in next() until released.
+class StallingSource final : public FrameSource {
+ public:
+  StallingSource(int frames, std::shared_future<void> release) : frames_(frames), release_(std::move(release)) {}
+  Result<std::optional<Frame>> next() override {
+    if (i_ == frames_) {
+      release_.wait();
+      return std::optional<Frame>();
+    }
+    Frame f;
+    f.index = i_;
+    f.t_s = i_;
+    f.grey = cv::Mat(4, 4, CV_8UC1, cv::Scalar(i_));
+    ++i_;
+    return std::optional<Frame>(std::move(f));
+  }
+  std::optional<size_t> size_hint() const override { return std::nullopt; }
+  std::string describe() const override { return "stalling"; }
+  SourceKind kind() const override { return SourceKind::kCamera; }
+
+ private:
+  int frames_;
+  std::shared_future<void> release_;
+  int i_ = 0;
+};
+
+TEST(PrefetchingSource, InterruptEndsTheStreamOfAStalledCamera) {
+  // Ctrl-C while the camera has stopped delivering: the consumer waiting in next() gets the end
+  // of the stream (the run then writes its outputs) instead of waiting for a frame for good.
+  std::promise<void> release;
+  PrefetchingSource src(std::make_unique<StallingSource>(2, release.get_future().share()), 4, true, nullptr);
+  for (int i = 0; i < 2; ++i) {
+    auto r = src.next();
+    ASSERT_TRUE(r.ok());
+    ASSERT_TRUE(r->has_value());
+    EXPECT_EQ((*r)->index, i);
+  }
+  std::jthread watcher([&src] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    src.interrupt();
+  });
+  auto r = src.next();  // the decoder is stalled: only interrupt() can end this wait
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->has_value());
+  auto again = src.next();
+  ASSERT_TRUE(again.ok());
+  EXPECT_FALSE(again->has_value());
+  watcher.join();
+  release.set_value();  // the decoder's read returns, so the destructor can join it
+}
+
 }  // namespace
 }  // namespace aeroptam::io

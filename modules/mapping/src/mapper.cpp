@@ -90,12 +90,15 @@ void Mapper::submit_initialisation(InitialMapProposal proposal) {
   }
   {
     std::lock_guard lock(inbox_mutex_);
+    if (inbox_.finishing) return;  // no thread left to take it: it would stay pending for good
     std::erase_if(inbox_.messages, [](const Message& m) { return std::holds_alternative<InitialMapProposal>(m); });
     inbox_.messages.emplace_front(std::move(proposal));
     inbox_.init = InitState::kPending;
     inbox_.idle = false;
+    // Under the lock: the mapping thread clears the flag when it takes the last message (also
+    // under the lock), so a flag set after this message was taken cannot abort the work it starts.
+    abort_ba_ = true;
   }
-  abort_ba_ = true;
   inbox_cv_.notify_all();
 }
 
@@ -109,13 +112,13 @@ bool Mapper::submit_keyframe(KeyFrameProposal proposal) {
       ++inbox_.keyframes;
       inbox_.stats.max_queue = std::max(inbox_.stats.max_queue, inbox_.keyframes);
       inbox_.idle = false;
+      abort_ba_ = true;  // under the lock, as in submit_initialisation
     }
   }
   if (deterministic_) {
     do_add_keyframe(std::move(proposal));
     return true;
   }
-  abort_ba_ = true;
   inbox_cv_.notify_all();
   return true;
 }

@@ -137,6 +137,10 @@ class FrameSource {
   /// Live input with live_drop_oldest: frames dropped because the consumer was slower than the
   /// camera. 0 for files.
   virtual size_t dropped() const { return 0; }
+  /// Safe from any thread (a signal watcher): a next() waiting for a frame returns the end of the
+  /// stream at once, and so does every later call (Ctrl-C on a stalled live camera). Sources whose
+  /// next() does not wait on another thread ignore it.
+  virtual void interrupt() {}
 
   /// Frames skipped so far, in order.
   const std::vector<SkippedFrame>& skipped() const { return skipped_; }
@@ -190,6 +194,9 @@ class PrefetchingSource final : public FrameSource {
   std::string describe() const override { return describe_; }
   SourceKind kind() const override { return kind_; }
   size_t dropped() const override;
+  /// Ends the stream for the consumer; the decoder thread stops with the source (a read the inner
+  /// source is blocked in still has to return first).
+  void interrupt() override;
 
  private:
   struct State;
