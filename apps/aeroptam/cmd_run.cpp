@@ -272,7 +272,15 @@ int run(const RunArgs& a) {
     }
     if (gcs) gcs->begin_frame();
     const auto t0 = std::chrono::steady_clock::now();
-    const auto r = (*sys)->process(frame.grey, frame.t_s);
+    tracking::FrameResult r;
+    try {
+      r = (*sys)->process(frame.grey, frame.t_s);
+    } catch (const std::exception& e) {
+      // Unexpected (expected failures are values): this frame ends the run, the outputs of the
+      // frames before it are still written.
+      error = fmt::format("{}: frame {} (t = {:.6f} s): {}", a.input, frame.index, frame.t_s, one_line(e.what()));
+      break;
+    }
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (gcs) gcs->set_tracking_ms(ms);
     readout_s = r.readout_s;
@@ -501,12 +509,14 @@ void register_run(CLI::App& app, Action& action) {
   cmd->add_option("--calib", args->calib, "calibration file (default: found next to the input)");
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->add_option("--config", args->config, "YAML configuration (any subset of config.yaml's keys)");
-  cmd->add_flag("--deterministic", args->deterministic, "map inline on one thread: identical results run to run");
+  auto* deterministic =
+      cmd->add_flag("--deterministic", args->deterministic, "map inline on one thread: identical results run to run");
   cmd->add_flag("--pace", args->pace,
-                "recorded input: mapping on its thread, but each frame waits until the mapper has taken in the queued keyframes and finished their bundle adjustment");
-  cmd->add_option("--max-frames", args->max_frames, "stop after this many frames");
+                "recorded input: mapping on its thread, but each frame waits until the mapper has taken in the queued keyframes and finished their bundle adjustment")
+      ->excludes(deterministic);
+  cmd->add_option("--max-frames", args->max_frames, "stop after this many frames")->check(CLI::Range(1L, 1000000000L));
   cmd->add_option("--start", args->start, "skip the first N frames of the input (frame indices stay the input's)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0L, 1000000000L));
   cmd->add_option("--rate", args->rate, "frame rate for a plain image folder (Hz)");
   cmd->add_flag("--quiet", args->quiet, "no progress or summary on the terminal");
   cmd->add_option("--serve", args->serve,

@@ -13,6 +13,10 @@ int main(int argc, char** argv) {
   CLI::App app{"AeroPTAM: monocular PTAM-based localisation, mapping and obstacle warnings for indoor drones"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "aeroptam 0.1.0");
+  // A command-line mistake is one error line too, as every other bad input.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("aeroptam: error: ") + aeroptam::app::one_line(e.what()) + " (see --help)\n";
+  });
   aeroptam::app::Action action;
   aeroptam::app::register_eval(app, action);
   aeroptam::app::register_simulate(app, action);
@@ -33,7 +37,7 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     // Expected failures come back as values; an exception here is unexpected but must still end
     // with one line and a non-zero exit rather than a crash.
-    std::fprintf(stderr, "aeroptam: error: %s\n", e.what());
+    std::fprintf(stderr, "aeroptam: error: %s\n", aeroptam::app::one_line(e.what()).c_str());
     return 1;
   }
 }

@@ -181,6 +181,19 @@ TEST(DarkenCli, BadValuesAndMissingInputEndWithOneErrorLine) {
   EXPECT_TRUE(fs::exists(in / "images/f0.png")) << "the input is left alone";
   EXPECT_TRUE(error_line_exit1(run("darken '" + (dir / "nowhere").string() + "' --out '" + (dir / "y").string() + "'", dir),
                              {"nowhere"}));
+  // A folder of the user's is not written into; an earlier darken output is replaced whole.
+  fs::create_directories(dir / "mine");
+  std::ofstream(dir / "mine" / "notes.txt") << "keep";
+  EXPECT_TRUE(error_line_exit1(run("darken '" + in.string() + "' --out '" + (dir / "mine").string() + "'", dir),
+                               {"mine", "expected a new or empty folder", "darken.yaml"}));
+  EXPECT_TRUE(fs::exists(dir / "mine" / "notes.txt"));
+  EXPECT_FALSE(fs::exists(dir / "mine" / "frames.txt"));
+  const std::string again = "darken '" + in.string() + "' --out '" + (dir / "d").string() + "'";
+  ASSERT_EQ(run(again, dir).code, 0);
+  std::ofstream(dir / "d" / "images" / "stale.png") << "old";
+  ASSERT_EQ(run(again, dir).code, 0);
+  EXPECT_FALSE(fs::exists(dir / "d" / "images" / "stale.png"));
+  EXPECT_TRUE(fs::exists(dir / "d" / "frames.txt"));
 }
 
 }  // namespace

@@ -220,6 +220,20 @@ TEST(RunCli, BadInputEndsWithOneErrorLineAndWhatWasTrackedWrittenOut) {
   // A missing input.
   const CliRun missing = run("run " + q(dir / "does_not_exist") + " --out " + q(dir / "m"), dir);
   EXPECT_TRUE(one_error_line(missing, {"does_not_exist", "no such file"}));
+
+  // Command-line mistakes are one line too: conflicting modes, a frame count below 1.
+  EXPECT_TRUE(one_error_line(run("run " + q(flight) + " --out " + q(dir / "x") + " --deterministic --pace", dir),
+                             {"aeroptam: error:", "--deterministic excludes --pace"}));
+  EXPECT_TRUE(one_error_line(run("run " + q(flight) + " --out " + q(dir / "x") + " --max-frames 0", dir),
+                             {"aeroptam: error:", "--max-frames", "not in range 1 to"}));
+  // Settings whose values would not track at all or exhaust memory: the field and the range.
+  std::ofstream(dir / "iter.yaml") << "tracker:\n  pose: {iterations: -5}\n";
+  EXPECT_TRUE(one_error_line(run("run " + q(flight) + " --out " + q(dir / "x") + " --config " + q(dir / "iter.yaml"), dir),
+                             {"iter.yaml", "pose.iterations", "1..1000"}));
+  std::ofstream(dir / "klt.yaml") << "tracker:\n  initialiser: {klt_window: 100000}\n";
+  EXPECT_TRUE(one_error_line(run("run " + q(flight) + " --out " + q(dir / "x") + " --config " + q(dir / "klt.yaml"), dir),
+                             {"klt.yaml", "initialiser.klt_window", "5..101"}));
+  EXPECT_FALSE(fs::exists(dir / "x"));
 }
 
 }  // namespace

@@ -87,6 +87,31 @@ TEST(SimulateCli, BadInputEndsWithOneErrorLine) {
                         "flights: {hop: {start: {position: [2, 0, 0.05]}, steps: [{hover: 1}]}}\n";
   EXPECT_TRUE(one_error_line(run("simulate --scene-file '" + bad.string() + "'" + out, dir),
                              {"bad-scene.yaml", "line 7", "objects[0].parts[0].box.size[1]", "positive"}));
+  // A flight of a trillion seconds: refused at once instead of checked for hours.
+  std::string hover = slurp(bad);
+  hover.replace(hover.find("[1, -1, 1]"), 10, "[1, 1, 1]");
+  hover.replace(hover.find("{hover: 1}"), 10, "{hover: 1e12}");
+  std::ofstream(dir / "long.yaml") << hover;
+  EXPECT_TRUE(one_error_line(run("simulate --scene-file '" + (dir / "long.yaml").string() + "'" + out, dir),
+                             {"long.yaml", "flights.hop", "expected at most 3600 s"}));
+  // A folder of the user's is not written into; nothing in it is lost.
+  fs::create_directories(dir / "mine");
+  std::ofstream(dir / "mine" / "notes.txt") << "keep";
+  EXPECT_TRUE(one_error_line(run("simulate --size 64x36 --frames 2 --quiet --out '" + (dir / "mine").string() + "'", dir),
+                             {"mine", "expected a new or empty folder", "sim.yaml"}));
+  EXPECT_EQ(slurp(dir / "mine" / "notes.txt"), "keep");
+  EXPECT_FALSE(fs::exists(dir / "mine" / "frames.txt"));
+}
+
+TEST(SimulateCli, ASecondSimulationIntoTheSameFolderReplacesTheFirstWhole) {
+  REQUIRE_BIN();
+  const fs::path dir = aeroptam::testing::temp_dir();
+  const std::string out = " --quiet --size 64x36 --out '" + (dir / "s").string() + "'";
+  ASSERT_EQ(run("simulate --frames 5" + out, dir).code, 0);
+  ASSERT_EQ(run("simulate --frames 2" + out, dir).code, 0);
+  int images = 0;
+  for (const auto& e : fs::directory_iterator(dir / "s" / "images")) images += e.is_regular_file() ? 1 : 0;
+  EXPECT_EQ(images, 2);  // none of the first run's 5 stays beside the new frames.txt
 }
 
 }  // namespace

@@ -447,7 +447,14 @@ class ListSource final : public DecoderSource {
         if (auto s = count_skip(); !s) return fail(s.error());
         continue;
       }
-      if (auto s = check_size(frame.grey, e.path.string()); !s) return fail(s.error());
+      if (auto s = check_size(frame.grey, e.path.string()); !s) {
+        // The first frame tells whether the calibration fits the images; a later frame of another
+        // size is a corrupt one.
+        if (delivered_ == 0) return fail(s.error());
+        report_skip({index, e.name, s.error().message});
+        if (auto c = count_skip(); !c) return fail(c.error());
+        continue;
+      }
       consecutive_skips_ = 0;
       ++delivered_;
       if (!first_size_) first_size_ = ImageSize{frame.grey.cols, frame.grey.rows};

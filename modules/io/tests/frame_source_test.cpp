@@ -447,6 +447,16 @@ TEST(FrameSource, SizeChecks) {
   EXPECT_TRUE(all.frames.empty());
   EXPECT_EQ(all.error->message, (dir / "images/f000.png").string() + ": image is 64x48, expected 80x60 (the size in " +
                                     (dir / "calib.yaml").string() + ")");
+  // When the first frame fits the calibration, a later frame of another size is skipped as corrupt.
+  write_text(dir / "calib.yaml", calib_yaml(kW, kH));
+  write_image(dir / "images/f002.png", pattern(2, 32, 24));
+  auto fits = open_input(dir.string(), std::nullopt);
+  ASSERT_TRUE(fits.ok()) << fits.error().message;
+  const auto kept = read_all(*fits->source);
+  ASSERT_FALSE(kept.error) << kept.error->message;
+  EXPECT_EQ(kept.frames.size(), 3u);
+  ASSERT_EQ(fits->source->skipped().size(), 1u);
+  EXPECT_THAT(fits->source->skipped()[0].reason, HasSubstr("image is 32x24, expected 64x48"));
   // Without a calibration, a frame whose size changes mid-sequence is skipped.
   fs::remove(dir / "calib.yaml");
   write_image(dir / "images/f002.png", pattern(2, 32, 24));

@@ -301,6 +301,13 @@ Result<Flight> make_flight(const std::string& name, const Scene& scene, std::uin
   }
   f.duration_ = t;
   if (f.duration_ <= 0) return make_error(file, "flights." + name, "the flight has zero duration");
+  // The clearance check below walks the whole flight (50 Hz): a day-long hover or a crawling move
+  // would run for hours before the first frame.
+  constexpr double kMaxDurationS = 3600.0;
+  if (!(f.duration_ <= kMaxDurationS))
+    return make_error(file, "flights." + name,
+                      fmt::format("the flight lasts {:.0f} s, expected at most {:.0f} s (a step's duration or speed?)",
+                                  f.duration_, kMaxDurationS));
 
   // Seeded wobble: three slow sinusoids per axis, RMS about `wobble` metres horizontally, half
   // vertically; attitude wobble about 0.4 deg roll/pitch and 0.25 deg yaw per 15 mm of wobble.

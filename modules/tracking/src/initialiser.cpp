@@ -17,7 +17,8 @@ Status InitialiserConfig::validate() const {
   if (!(max_fb_error_px > 0)) return make_error("", "initialiser.max_fb_error_px", "expected > 0");
   if (!(restart_surviving_fraction >= 0 && restart_surviving_fraction < 1))
     return make_error("", "initialiser.restart_surviving_fraction", "expected 0 <= value < 1");
-  if (klt_window < 5 || klt_levels < 0) return make_error("", "initialiser.klt_window", "expected >= 5");
+  if (klt_window < 5 || klt_window > 101) return make_error("", "initialiser.klt_window", "expected a window of 5..101 px");
+  if (klt_levels < 0 || klt_levels > 8) return make_error("", "initialiser.klt_levels", "expected 0..8 pyramid levels");
   if (!(preferred_parallax_deg >= 0)) return make_error("", "initialiser.preferred_parallax_deg", "expected >= 0 (0 = off)");
   if (!(defer_min_surviving_fraction >= 0 && defer_min_surviving_fraction <= 1))
     return make_error("", "initialiser.defer_min_surviving_fraction", "expected a fraction in [0, 1]");

@@ -83,6 +83,13 @@ Status TrackerConfig::validate() const {
   if (keyframe_min_frames < 1) return make_error("", "keyframe_min_frames", "expected at least 1");
   if (!(keyframe_distance_ratio > 0)) return make_error("", "keyframe_distance_ratio", "expected > 0");
   if (!(keyframe_turn_deg >= 0 && keyframe_turn_deg < 180)) return make_error("", "keyframe_turn_deg", "expected degrees in [0, 180) (0 = off)");
+  if (pose.iterations < 1 || pose.iterations > 1000) return make_error("", "pose.iterations", "expected 1..1000 Gauss-Newton iterations");
+  if (pose.fix_sigma_after < 0) return make_error("", "pose.fix_sigma_after", "expected >= 0 iterations");
+  if (!(pose.min_sigma2 > 0 && std::isfinite(pose.min_sigma2))) return make_error("", "pose.min_sigma2", "expected a finite number > 0");
+  if (!(pose.prior >= 0 && std::isfinite(pose.prior))) return make_error("", "pose.prior", "expected a finite number >= 0");
+  if (!(pose.tukey_c > 0 && std::isfinite(pose.tukey_c))) return make_error("", "pose.tukey_c", "expected a finite number > 0");
+  if (!(pose.converged_step >= 0)) return make_error("", "pose.converged_step", "expected >= 0");
+  if (!(pose.inlier_max_error > 0)) return make_error("", "pose.inlier_max_error", "expected > 0 sigmas");
   return {};
 }
 
