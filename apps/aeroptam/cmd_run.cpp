@@ -114,9 +114,11 @@ int run(const RunArgs& a) {
   io::SourceOptions so;
   so.rate_hz = a.rate;
   std::vector<io::SkippedFrame> skipped;
-  so.on_skip = [&](const io::SkippedFrame& s) {
-    std::fprintf(stderr, "\naeroptam: warning: skipped frame %lld (%s): %s\n", static_cast<long long>(s.index),
-                 s.name.c_str(), s.reason.c_str());
+  // The leading newline ends the progress bar's line, which only a terminal gets.
+  const bool progress_bar = !a.quiet && isatty(STDERR_FILENO) != 0;
+  so.on_skip = [progress_bar](const io::SkippedFrame& s) {
+    std::fprintf(stderr, "%saeroptam: warning: skipped frame %lld (%s): %s\n", progress_bar ? "\n" : "",
+                 static_cast<long long>(s.index), s.name.c_str(), s.reason.c_str());
   };
   std::optional<std::filesystem::path> calib_path;
   if (!a.calib.empty()) calib_path = a.calib;
@@ -374,6 +376,7 @@ int run(const RunArgs& a) {
   if (auto st = write_map(out / "map.ply", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   if (auto st = write_keyframes(out / "keyframes.txt", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   const auto stats = (*sys)->mapper_stats();
+  if (!stats.thread_error.empty() && error.empty()) error = "the mapping thread stopped: " + one_line(stats.thread_error);
   // An input that ended before the map existed is a failed run: run.json says why, as the exit
   // does, unless an earlier error (the frames, a file) explains the run.
   const std::string not_initialised =

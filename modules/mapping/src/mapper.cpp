@@ -29,7 +29,8 @@ Status MapperConfig::validate() const {
   if (min_initial_points < 8) return bad("min_initial_points", "expected at least 8");
   if (max_queue < 1) return bad("max_queue", "expected at least 1");
   if (local_ba_neighbours < 1) return bad("local_ba_neighbours", "expected at least 1");
-  if (local_ba_iterations < 1 || global_ba_iterations < 1) return bad("local_ba_iterations", "expected at least 1");
+  if (local_ba_iterations < 1 || local_ba_iterations > 1000) return bad("local_ba_iterations", "expected 1..1000");
+  if (global_ba_iterations < 1 || global_ba_iterations > 1000) return bad("global_ba_iterations", "expected 1..1000");
   if (global_ba_every < 1) return bad("global_ba_every", "expected at least 1");
   if (!(epipolar_max_distance_px > 0)) return bad("epipolar_max_distance_px", "expected a positive distance");
   if (!(min_depth_ratio > 0 && min_depth_ratio < 1 && max_depth_ratio > 1))
@@ -91,6 +92,11 @@ void Mapper::submit_initialisation(InitialMapProposal proposal) {
   {
     std::lock_guard lock(inbox_mutex_);
     if (inbox_.finishing) return;  // no thread left to take it: it would stay pending for good
+    if (inbox_.stopped) {
+      inbox_.init = InitState::kFailed;
+      inbox_.init_failure = "the mapping thread stopped: " + inbox_.stats.thread_error;
+      return;
+    }
     std::erase_if(inbox_.messages, [](const Message& m) { return std::holds_alternative<InitialMapProposal>(m); });
     inbox_.messages.emplace_front(std::move(proposal));
     inbox_.init = InitState::kPending;
@@ -106,7 +112,8 @@ bool Mapper::submit_keyframe(KeyFrameProposal proposal) {
   AEROPTAM_CHECK(proposal.features != nullptr, "keyframe proposal without features");
   {
     std::lock_guard lock(inbox_mutex_);
-    if (inbox_.init != InitState::kDone || inbox_.keyframes >= config_.max_queue || inbox_.finishing) return false;
+    if (inbox_.init != InitState::kDone || inbox_.keyframes >= config_.max_queue || inbox_.finishing || inbox_.stopped)
+      return false;
     if (!deterministic_) {
       inbox_.messages.emplace_back(QueuedKeyFrame{std::move(proposal), std::chrono::steady_clock::now()});
       ++inbox_.keyframes;
@@ -191,10 +198,37 @@ void Mapper::wait_until_drained() {
   if (deterministic_ || !thread_.joinable()) return;
   std::unique_lock lock(inbox_mutex_);
   // idle is cleared by every submission and set only when nothing is queued, in flight or due.
-  drained_cv_.wait(lock, [&] { return inbox_.idle || inbox_.finishing; });
+  drained_cv_.wait(lock, [&] { return inbox_.idle || inbox_.finishing || inbox_.stopped; });
 }
 
 void Mapper::run(std::stop_token stop) {
+  // Expected failures are values; an exception here (out of memory, an OpenCV error) must not end
+  // the process with std::terminate and lose the run's outputs: the mapper stops, the tracker
+  // keeps tracking against the last map, and the run reports the error at its end.
+  try {
+    run_loop(stop);
+  } catch (const std::exception& e) {
+    stop_on_error(e.what());
+  } catch (...) {
+    stop_on_error("unknown exception");
+  }
+}
+
+void Mapper::stop_on_error(const std::string& what) {
+  std::lock_guard lock(inbox_mutex_);
+  inbox_.stats.thread_error = what;
+  inbox_.stopped = true;
+  inbox_.messages.clear();
+  inbox_.keyframes = 0;
+  inbox_.idle = true;
+  if (inbox_.init == InitState::kPending) {
+    inbox_.init = InitState::kFailed;
+    inbox_.init_failure = "the mapping thread stopped: " + what;
+  }
+  drained_cv_.notify_all();
+}
+
+void Mapper::run_loop(std::stop_token stop) {
   while (!stop.stop_requested()) {
     std::optional<Message> msg;
     bool finishing = false;

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -161,9 +162,13 @@ Result<std::unique_ptr<Station>> Station::start(const StationConfig& config, con
   if (s->port_ <= 0)
     return make_error("", fmt::format("--serve {}:{}", config.host, config.port),
                       "cannot listen there (port in use, or not an address of this machine)");
-  s->http_thread_ = std::thread([srv = s->server_.get()] { srv->listen_after_bind(); });
-  // stop() must not race the listen loop's start: wait until it runs.
-  for (int i = 0; i < 500 && !svr.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  s->http_thread_ = std::thread([p = s.get()] {
+    p->server_->listen_after_bind();
+    p->listen_returned_ = true;
+  });
+  // stop() must not race the listen loop's start: wait until it runs (or ended at once).
+  for (int i = 0; i < 500 && !svr.is_running() && !s->listen_returned_; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   s->publisher_ = std::jthread([p = s.get()](std::stop_token st) { p->publisher_loop(st); });
   return s;
 }
@@ -178,8 +183,11 @@ void Station::stop() {
   }
   pub_cv_.notify_all();
   if (server_) {
-    while (http_thread_.joinable() && !server_->is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    server_->stop();
+    // The listen loop may still be starting (stop() before it runs would be lost), or may have
+    // ended on its own (an accept failure): then there is nothing to stop and join returns.
+    while (http_thread_.joinable() && !server_->is_running() && !listen_returned_)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    if (!listen_returned_) server_->stop();
   }
   if (http_thread_.joinable()) http_thread_.join();
   if (publisher_.joinable()) {
@@ -424,6 +432,20 @@ void Station::republish() {
 }
 
 void Station::publisher_loop(std::stop_token stop) {
+  bool warned = false;
+  while (!stop.stop_requested()) {
+    try {
+      publish_until_stopped(stop);
+      return;
+    } catch (const std::exception& e) {
+      if (!warned) std::fprintf(stderr, "aeroptam: warning: ground station: %s (publishing goes on)\n", e.what());
+      warned = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+}
+
+void Station::publish_until_stopped(std::stop_token stop) {
   std::optional<FrameCapture> last;
   double last_fps = 0.0, last_latency_ms = 0.0;
   const std::vector<int> jpeg_params = {cv::IMWRITE_JPEG_QUALITY, config_.jpeg_quality};

@@ -117,6 +117,9 @@ struct MapperStats {
   /// Points found again in other keyframes by data-association refinement.
   int refound = 0;
   std::string last_failure;
+  /// Set when the mapping thread stopped on an unexpected exception (its message): the map stays
+  /// as it was, later proposals are refused. Empty otherwise.
+  std::string thread_error;
   /// How the mapper on its thread keeps up with the input (threaded mode only: deterministic mode
   /// adds each keyframe inline, with no queue, and leaves these at zero / empty):
   int max_queue = 0;  ///< most keyframes waiting at once, the one being added included
@@ -161,7 +164,10 @@ class Mapper final : public map::MapperInbox {
     std::chrono::steady_clock::time_point submitted;
   };
   using Message = std::variant<InitialMapProposal, QueuedKeyFrame>;
+  /// The mapping thread: run_loop, and stop_on_error when it throws.
   void run(std::stop_token stop);
+  void run_loop(std::stop_token stop);
+  void stop_on_error(const std::string& what);
   void process(Message msg);
   void do_initialise(InitialMapProposal p);
   void do_add_keyframe(KeyFrameProposal p);
@@ -193,6 +199,7 @@ class Mapper final : public map::MapperInbox {
     std::string init_failure;
     bool finishing = false;
     bool idle = true;   ///< the mapping thread has nothing due (no message, no BA, no refind)
+    bool stopped = false;  ///< the mapping thread ended on an exception (stats.thread_error)
     MapperStats stats;
   };
   mutable std::mutex inbox_mutex_;

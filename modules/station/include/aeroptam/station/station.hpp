@@ -87,7 +87,10 @@ class Station final : public system::SystemObserver {
  private:
   Station(const StationConfig& config, const system::System& system, Playback& playback);
   void setup_routes();
+  /// The publisher thread: publish_until_stopped, restarted after an unexpected exception (a
+  /// failed encoding) so that the station goes on and the process is not terminated.
   void publisher_loop(std::stop_token stop);
+  void publish_until_stopped(std::stop_token stop);
   void republish();
 
   StationConfig config_;
@@ -138,6 +141,7 @@ class Station final : public system::SystemObserver {
   Clock::time_point last_map_{};  // publisher thread
 
   std::thread http_thread_;
+  std::atomic<bool> listen_returned_{false};  // set by http_thread_ when the listen loop ends
   std::jthread publisher_;
   std::atomic<bool> stopped_{false};
 };
