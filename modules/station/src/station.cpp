@@ -447,6 +447,7 @@ void Station::publisher_loop(std::stop_token stop) {
 
 void Station::publish_until_stopped(std::stop_token stop) {
   std::optional<FrameCapture> last;
+  std::vector<std::pair<double, Vec3>> trajectory;  // the publisher's copy of slot_.trajectory
   double last_fps = 0.0, last_latency_ms = 0.0;
   const std::vector<int> jpeg_params = {cv::IMWRITE_JPEG_QUALITY, config_.jpeg_quality};
   const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / config_.publish_hz));
@@ -489,10 +490,13 @@ void Station::publish_until_stopped(std::stop_token stop) {
     std::string map_doc;
     const auto now = Clock::now();
     if (map_changed && (finished || now - last_map_ >= map_period)) {
-      std::vector<std::pair<double, Vec3>> trajectory;
       {
+        // Only the entries added since the last map: the tracker's thread waits for this lock
+        // (an hour at 30 Hz is 100 000 entries; copying them all each time would stall it).
         std::lock_guard lock(slot_mutex_);
-        trajectory = slot_.trajectory;
+        const auto& all = slot_.trajectory;
+        if (all.size() < trajectory.size()) trajectory.clear();
+        trajectory.insert(trajectory.end(), all.begin() + static_cast<std::ptrdiff_t>(trajectory.size()), all.end());
       }
       map_doc = map_json(*snap, trajectory).dump();
       last_map_ = now;
