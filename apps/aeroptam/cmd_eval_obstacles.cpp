@@ -1,5 +1,6 @@
 // aeroptam eval-obstacles RUN_DIR SIM_DIR: the run's warnings against the simulator's truth.
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <optional>
 #include <filesystem>
@@ -85,7 +86,16 @@ void register_eval_obstacles(CLI::App& app, Action& action) {
   cmd->add_option("RUN_DIR", args->run, "output folder of 'aeroptam run' (warnings.jsonl)")->required();
   cmd->add_option("SIM_DIR", args->sim, "the simulated sequence folder (truth.csv)")->required();
   cmd->add_flag("--json", args->json, "print one JSON object");
-  cmd->add_option("--ttc", args->options.ttc_threshold_s, "TTC threshold of a close approach, s")->capture_default_str();
+  cmd->add_option("--ttc", args->options.ttc_threshold_s, "TTC threshold of a close approach, s")
+      ->capture_default_str()
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            char* end = nullptr;
+            const double v = std::strtod(text.c_str(), &end);
+            const bool ok = end != text.c_str() && *end == '\0' && std::isfinite(v) && v >= 0.01 && v <= 3600.0;
+            return ok ? std::string() : "expected seconds in [0.01, 3600], got '" + text + "'";
+          },
+          "SECONDS"));
   cmd->callback([args, &action] { action = [args] { return run_eval_obstacles(*args); }; });
 }
 

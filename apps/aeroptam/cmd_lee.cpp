@@ -107,7 +107,7 @@ void register_lee(CLI::App& app, Action& action) {
   cmd->add_option("--out", args->out, "output folder")->required();
   cmd->add_option("--variant", args->variant, "mops (outlines from MOPS) or contours (Canny + Suzuki-Abe)")->capture_default_str();
   cmd->add_option("--pair-gap", args->pair_gap, "frames between the two views of a pair")->capture_default_str();
-  cmd->add_option("--max-pairs", args->max_pairs, "stop after this many pairs");
+  cmd->add_option("--max-pairs", args->max_pairs, "stop after this many pairs")->check(CLI::Range(1, 1000000000));
   cmd->callback([args, &action] { action = [args] { return run_lee(*args); }; });
 }
 

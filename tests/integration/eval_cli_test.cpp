@@ -73,4 +73,16 @@ TEST(EvalCli, ErrorsFileHoldsEveryMatchedPoseAlignedOntoTheGroundTruth) {
   EXPECT_TRUE(aeroptam::testing::one_error_line(b, {bad.c_str(), "cannot write"}));
 }
 
+TEST(EvalCli, OptionValuesOutOfRangeEndWithOneErrorLine) {
+  AEROPTAM_REQUIRE_BIN();
+  const fs::path dir = aeroptam::testing::temp_dir();
+  using aeroptam::testing::one_error_line;
+  using aeroptam::testing::run_cli;
+  for (const char* ttc : {"0", "nan", "-1"})
+    EXPECT_TRUE(one_error_line(run_cli(std::string("eval-obstacles a b --ttc ") + ttc, dir),
+                               {"aeroptam: error:", "--ttc", "expected seconds in [0.01, 3600]"}))
+        << ttc;
+  EXPECT_TRUE(one_error_line(run_cli("lee a --out b --max-pairs -1", dir), {"aeroptam: error:", "--max-pairs", "1 to"}));
+}
+
 }  // namespace
