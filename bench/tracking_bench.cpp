@@ -69,8 +69,7 @@ Loaded load(const fs::path& dir) {
 }
 
 fs::path render_survey(int w, int h, int frames = 240) {
-  const std::string suffix = frames == 240 ? std::string() : fmt::format("_{}", frames);
-  const fs::path dir = fs::temp_directory_path() / fmt::format("aeroptam_bench_survey_{}x{}{}", w, h, suffix);
+  const fs::path dir = fs::temp_directory_path() / fmt::format("aeroptam_bench_survey_{}x{}_{}", w, h, frames);
   if (fs::exists(dir / "frames.txt")) return dir;
   auto scene = sim::load_builtin_scene("meeting-room");
   auto flight = sim::make_flight("survey", *scene, 1);

@@ -35,6 +35,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "aeroptam/core/hash.hpp"
+#include "aeroptam/core/output_folder.hpp"
 #include "aeroptam/io/calibration.hpp"
 #include "aeroptam/io/frame_source.hpp"
 #include "aeroptam/io/groundtruth.hpp"
@@ -190,13 +191,7 @@ int run_darken(const DarkenArgs& a) {
   const fs::path input_dir = fs::is_directory(a.input, ec) ? fs::path(a.input) : fs::path(a.input).parent_path();
   if (fs::exists(out, ec) && fs::equivalent(out, input_dir.empty() ? fs::path(".") : input_dir, ec))
     return fail(out.string() + ": --out is the input's own folder; give another folder");
-  if (fs::exists(out, ec) && !fs::is_empty(out, ec)) {
-    // As aeroptam simulate: only an earlier darken output is replaced, whole.
-    if (!fs::exists(out / "darken.yaml", ec))
-      return fail(out.string() + ": expected a new or empty folder, or one `aeroptam darken` wrote (it has no darken.yaml)");
-    fs::remove_all(out / "images", ec);
-    if (ec) return fail((out / "images").string() + ": cannot remove the previous images: " + ec.message());
-  }
+  if (const Status s = prepare_output_folder(out, "darken.yaml", "darken"); !s.ok()) return fail(s.error().message);
   fs::create_directories(out / "images", ec);
   if (ec) return fail(out.string() + ": cannot create the output folder: " + ec.message());
 

@@ -114,10 +114,10 @@ int run(const RunArgs& a) {
   io::SourceOptions so;
   so.rate_hz = a.rate;
   std::vector<io::SkippedFrame> skipped;
-  // The leading newline ends the progress bar's line, which only a terminal gets.
-  const bool progress_bar = !a.quiet && isatty(STDERR_FILENO) != 0;
-  so.on_skip = [progress_bar](const io::SkippedFrame& s) {
-    std::fprintf(stderr, "%saeroptam: warning: skipped frame %lld (%s): %s\n", progress_bar ? "\n" : "",
+  // The progress bar (frames/s, status) only on a terminal; a warning's leading newline ends its line.
+  const bool tty = !a.quiet && isatty(STDERR_FILENO) != 0;
+  so.on_skip = [tty](const io::SkippedFrame& s) {
+    std::fprintf(stderr, "%saeroptam: warning: skipped frame %lld (%s): %s\n", tty ? "\n" : "",
                  static_cast<long long>(s.index), s.name.c_str(), s.reason.c_str());
   };
   std::optional<std::filesystem::path> calib_path;
@@ -232,7 +232,6 @@ int run(const RunArgs& a) {
     }
   };
 
-  const bool tty = !a.quiet && isatty(STDERR_FILENO) != 0;
   const auto wall0 = std::chrono::steady_clock::now();
   std::vector<double> tracking_ms;
   long frames = 0, tracked = 0, keyframes_deferred = 0;
@@ -377,6 +376,9 @@ int run(const RunArgs& a) {
   if (auto st = write_keyframes(out / "keyframes.txt", *snap, (*sys)->S_w0_w()); !st && error.empty()) error = st.error().message;
   const auto stats = (*sys)->mapper_stats();
   if (!stats.thread_error.empty() && error.empty()) error = "the mapping thread stopped: " + one_line(stats.thread_error);
+  const double latency_median_ms = 1e3 * eval::percentile(stats.keyframe_latency_s, 0.5);
+  const double latency_max_ms = 1e3 * eval::percentile(stats.keyframe_latency_s, 1.0);
+  const double mapper_busy = loop_wall > 0 ? stats.busy_s / loop_wall : 0.0;
   // An input that ended before the map existed is a failed run: run.json says why, as the exit
   // does, unless an earlier error (the frames, a file) explains the run.
   const std::string not_initialised =
@@ -412,10 +414,9 @@ int run(const RunArgs& a) {
                   {"keyframes_deferred", keyframes_deferred},
                   {"keyframes_dropped", stats.keyframes_dropped},
                   {"max_queue", stats.max_queue},
-                  {"keyframe_latency_ms", {{"median", 1e3 * eval::percentile(stats.keyframe_latency_s, 0.5)},
-                                           {"max", 1e3 * eval::percentile(stats.keyframe_latency_s, 1.0)}}},
+                  {"keyframe_latency_ms", {{"median", latency_median_ms}, {"max", latency_max_ms}}},
                   {"busy_s", stats.busy_s},
-                  {"busy_fraction", loop_wall > 0 ? stats.busy_s / loop_wall : 0.0}}},
+                  {"busy_fraction", mapper_busy}}},
       {"last_message", last_message},
       {"interrupted", interrupted},
       {"error", error.empty() ? not_initialised : error},
@@ -462,13 +463,12 @@ int run(const RunArgs& a) {
     // Threaded mapping: did the mapper keep up with the input (deterministic mode maps inline)?
     std::string mapper_line;
     if (!cfg.deterministic) {
-      const auto& lat = stats.keyframe_latency_s;
-      const std::string taken =
-          lat.empty() ? std::string("no keyframe through its queue")
-                      : fmt::format("{} keyframes taken in {:.0f} ms after their proposal (median; max {:.0f})", lat.size(),
-                                    1e3 * eval::percentile(lat, 0.5), 1e3 * eval::percentile(lat, 1.0));
+      const size_t taken_in = stats.keyframe_latency_s.size();
+      const std::string taken = taken_in == 0 ? std::string("no keyframe through its queue")
+                                              : fmt::format("{} keyframes taken in {:.0f} ms after their proposal (median; max {:.0f})",
+                                                            taken_in, latency_median_ms, latency_max_ms);
       mapper_line = fmt::format("mapper: {}, busy {:.0f} % of the time, {} frames' keyframes deferred (its queue full)\n",
-                                taken, loop_wall > 0 ? 100.0 * stats.busy_s / loop_wall : 0.0, keyframes_deferred);
+                                taken, 100.0 * mapper_busy, keyframes_deferred);
     }
     std::cout << fmt::format("frames {}  tracked {} ({:.1f}%)  init frame {} (+{} posed before it)  keyframes {}  points {}  relocalisations {}\n",
                              frames, tracked, frames > 0 ? 100.0 * tracked / frames : 0.0, init_frame, backfilled,

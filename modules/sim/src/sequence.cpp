@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "aeroptam/core/output_folder.hpp"
 #include "aeroptam/sim/truth.hpp"
 
 namespace aeroptam::sim {
@@ -200,15 +201,7 @@ Result<SequenceSummary> write_sequence(const Scene& scene, const Flight& flight,
   if (const Status s = options.validate(); !s.ok()) return s.error();
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (fs::exists(out_dir, ec) && !fs::is_empty(out_dir, ec)) {
-    // Nothing of the user's is overwritten; a previous simulation is replaced whole, so that none
-    // of its images (another length or size) stays beside the new frames.txt.
-    if (!fs::exists(out_dir / "sim.yaml", ec))
-      return make_error(out_dir.string(), "",
-                        "expected a new or empty folder, or one `aeroptam simulate` wrote (it has no sim.yaml)");
-    fs::remove_all(out_dir / "images", ec);
-    if (ec) return make_error((out_dir / "images").string(), "", "cannot remove the previous images: " + ec.message());
-  }
+  if (const Status s = prepare_output_folder(out_dir, "sim.yaml", "simulate"); !s.ok()) return s.error();
   fs::create_directories(out_dir / "images", ec);
   if (ec) return make_error(out_dir.string(), "", "cannot create the output folder: " + ec.message());
 

@@ -167,13 +167,14 @@ Result<std::unique_ptr<Station>> Station::start(const StationConfig& config, con
     p->listen_returned_ = true;
   });
   // stop() must not race the listen loop's start: wait until it runs (or ended at once).
-  for (int i = 0; i < 500 && !svr.is_running() && !s->listen_returned_; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  for (int i = 0; i < 500 && !s->listen_loop_started(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   s->publisher_ = std::jthread([p = s.get()](std::stop_token st) { p->publisher_loop(st); });
   return s;
 }
 
 Station::~Station() { stop(); }
+
+bool Station::listen_loop_started() const { return server_->is_running() || listen_returned_; }
 
 void Station::stop() {
   if (stopped_.exchange(true)) return;
@@ -185,8 +186,7 @@ void Station::stop() {
   if (server_) {
     // The listen loop may still be starting (stop() before it runs would be lost), or may have
     // ended on its own (an accept failure): then there is nothing to stop and join returns.
-    while (http_thread_.joinable() && !server_->is_running() && !listen_returned_)
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    while (http_thread_.joinable() && !listen_loop_started()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
     if (!listen_returned_) server_->stop();
   }
   if (http_thread_.joinable()) http_thread_.join();

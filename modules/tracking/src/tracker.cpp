@@ -367,7 +367,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
         ms.push_back(h.m);
         found.push_back(&h.meas);
       }
-      const auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose, T_previous);
+      auto upd = update_pose(camera_, a.T_c_w, ms, config_.pose, T_previous);
       b.T_c_w = upd.T_c_w;
       b.inliers = upd.inliers;
       std::vector<double> depths;
@@ -381,7 +381,7 @@ Tracker::Attempt Tracker::track_from(const map::MapSnapshot& snap, const map::Fr
       b.quality = assess(b, false);
       if (estimating_readout() && rows.per_px_per_readout > 0) {
         b.pose_ms = std::move(ms);
-        b.pose_weights = upd.weights;
+        b.pose_weights = std::move(upd.weights);  // last use
         b.rows = rows;
       }
       return b;

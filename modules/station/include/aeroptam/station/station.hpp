@@ -87,6 +87,8 @@ class Station final : public system::SystemObserver {
  private:
   Station(const StationConfig& config, const system::System& system, Playback& playback);
   void setup_routes();
+  /// The HTTP thread's listen loop runs, or already ended on its own.
+  bool listen_loop_started() const;
   /// The publisher thread: publish_until_stopped, restarted after an unexpected exception (a
   /// failed encoding) so that the station goes on and the process is not terminated.
   void publisher_loop(std::stop_token stop);
